@@ -1,0 +1,98 @@
+"""The drones' airspace: a rows x cols x levels grid of 20 m cells over the fire grid.
+
+A drone's position is (row, col, level), row 0 north, level 0 lowest. Each minute a
+drone makes one of seven primitive moves; moves that leave the airspace are pruned, and
+so are joint moves that would put both drones in one cell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.scenario import AirspaceSpec, Scenario
+
+MOVES = ("north", "south", "east", "west", "ascend", "descend", "hover")
+#: (drow, dcol, dlevel) of each move
+DELTAS = np.array(
+    [[-1, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1], [0, 0, 0]],
+    dtype=np.int64,
+)
+DELTAS.setflags(write=False)
+N_MOVES = len(MOVES)
+N_JOINT = N_MOVES * N_MOVES
+
+Position = tuple[int, int, int]
+
+
+def move(pos: Position, m: int) -> Position:
+    d = DELTAS[m]
+    return (pos[0] + int(d[0]), pos[1] + int(d[1]), pos[2] + int(d[2]))
+
+
+def inside(pos: Position, spec: AirspaceSpec) -> bool:
+    return 0 <= pos[0] < spec.rows and 0 <= pos[1] < spec.cols and 0 <= pos[2] < spec.levels
+
+
+def valid_moves(pos: Position, spec: AirspaceSpec) -> list[int]:
+    """Moves of one drone that keep it inside the airspace."""
+    return [m for m in range(N_MOVES) if inside(move(pos, m), spec)]
+
+
+def joint_index(m1: int, m2: int) -> int:
+    return m1 * N_MOVES + m2
+
+
+def split_joint(a: int) -> tuple[int, int]:
+    return divmod(a, N_MOVES)
+
+
+def valid_joint_actions(p1: Position, p2: Position, spec: AirspaceSpec) -> list[int]:
+    """Joint actions 7 * m1 + m2 (of 49) that keep both inside and apart."""
+    out = []
+    for m1 in valid_moves(p1, spec):
+        q1 = move(p1, m1)
+        for m2 in valid_moves(p2, spec):
+            if q1 != move(p2, m2):
+                out.append(joint_index(m1, m2))
+    return out
+
+
+def fire_cells_per_cell(scenario: Scenario) -> float:
+    """How many fire cells one airspace cell spans (10 for 20 m over 2 m)."""
+    return scenario.airspace.cell_m / scenario.cell_m
+
+
+def centre_on_fire_grid(pos: tuple[float, float, float], scenario: Scenario) -> tuple[float, float]:
+    """Fractional (row, col) of the fire grid under an airspace position's centre."""
+    r = fire_cells_per_cell(scenario)
+    return ((pos[0] + 0.5) * r - 0.5, (pos[1] + 0.5) * r - 0.5)
+
+
+def distance_m(
+    a: tuple[float, float, float], b: tuple[float, float, float], cell_m: float
+) -> float:
+    """3-D distance between two airspace positions, metres."""
+    return cell_m * float(np.linalg.norm(np.subtract(a, b)))
+
+
+def segment_distance(
+    point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]
+) -> float:
+    """Distance from ``point`` to the segment ``a``-``b`` in the same 2-D units."""
+    p, a_, b_ = np.asarray(point, float), np.asarray(a, float), np.asarray(b, float)
+    ab = b_ - a_
+    denom = float(ab @ ab)
+    s = 0.0 if denom == 0.0 else float(np.clip((p - a_) @ ab / denom, 0.0, 1.0))
+    return float(np.linalg.norm(p - (a_ + s * ab)))
+
+
+def distance_to_aoa_m(
+    pos: tuple[float, float, float],
+    aoa: tuple[tuple[float, float], tuple[float, float]],
+    scenario: Scenario,
+) -> float:
+    """Horizontal distance (m) from a drone to a 2-D axis of advance, at any altitude.
+
+    ``aoa`` is in fire-grid (row, col) coordinates, as :func:`sim.drops.axis_of_advance`.
+    """
+    return scenario.cell_m * segment_distance(centre_on_fire_grid(pos, scenario), *aoa)

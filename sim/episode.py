@@ -1,0 +1,317 @@
+"""One initial attack, minute by minute, in the order of the paper's Algorithm 1.
+
+Each minute t: the drones observe (en route to and at their cells) and the belief and
+uncertainty maps take the observations; the controller decides (the drones' next moves,
+and one minute before a drop the drop and so its axis of advance); on a drop minute the
+helicopters drop as advised; the world steps one minute. The episode ends at the horizon
+(truncated), when nothing burns (terminated: suppressed) or when the fire reaches the
+grid edge (terminated: escaped).
+
+The controller is anything with ``decide(view) -> Decision`` (:class:`Controller`): the
+planners' hierarchical planner, a baseline, or :class:`Idle`. ``on_minute`` receives a
+:class:`MinuteRecord` after every minute so a writer can append and flush as it goes.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from sim import metrics
+from sim.airspace import Position, distance_m, distance_to_aoa_m, inside, move, split_joint
+from sim.belief import Belief, accuracy, initial_belief, perfect_belief, update_belief
+from sim.drops import Drop, axis_of_advance, suppression_for
+from sim.fire import FireState
+from sim.observation import observe, sample_points
+from sim.rng import generator
+from sim.scenario import Scenario
+from sim.world import FireModel, World
+
+AOA = tuple[tuple[float, float], tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class View:
+    """What the ground station knows at minute ``t`` when the controller decides."""
+
+    t: int
+    scenario: Scenario
+    belief: Belief
+    drones: tuple[Position, Position] | None  # None until on station
+    model: FireModel  # internal model: today's wind, believed fuel
+    helicopters: int  # helicopters on station now
+    next_drop_t: int | None
+    ring_history: tuple[tuple[int, float], ...]  # (t, ring radius m of the belief) per drop
+    pending_drops: tuple[Drop, ...]
+    truth: FireState | None = None  # only under perfect information
+    rng_key: str = ""
+
+    @property
+    def drop_is_next_minute(self) -> bool:
+        return self.next_drop_t is not None and self.next_drop_t == self.t + 1
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A controller's choice for minute ``t``.
+
+    ``moves`` is the joint move (index 7 * m1 + m2, see :mod:`sim.airspace`) or None to hold;
+    ``drops`` replaces the drops planned for the next drop minute (None keeps them);
+    ``dispatch`` calls the second helicopter; ``info`` goes into the timeline.
+    """
+
+    moves: int | None = None
+    drops: tuple[Drop, ...] | None = None
+    dispatch: bool = False
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+class Controller(Protocol):
+    def decide(self, view: View) -> Decision: ...
+
+
+class Idle:
+    """No surveillance moves and no suppression: the drones hover, nobody drops."""
+
+    def decide(self, view: View) -> Decision:
+        return Decision()
+
+
+@dataclass(frozen=True)
+class MinuteRecord:
+    """The state after minute ``t``'s observations and decisions, before the world steps."""
+
+    t: int
+    truth: FireState
+    belief: Belief
+    drones: tuple[Position, Position] | None
+    drops: tuple[Drop, ...]  # applied this minute
+    aoa: tuple[AOA, ...]  # axes of advance active this minute
+    wind: tuple[float, float]
+    metrics: dict[str, Any]
+    decision: Decision
+
+
+@dataclass
+class EpisodeResult:
+    summary: dict[str, Any]
+    timeline: list[dict[str, Any]]
+
+
+@dataclass
+class _Run:
+    world: World
+    controller: Controller
+    perfect_information: bool
+    on_minute: Callable[[MinuteRecord], None] | None
+    truth: FireState = field(init=False)
+    belief: Belief = field(init=False)
+    drones: tuple[Position, Position] | None = None
+    prev_drones: tuple[Position, Position] | None = None
+    pending: tuple[Drop, ...] = ()
+    dispatch_t: int | None = None
+    drops_done: int = 0
+    incursions: int = 0
+    min_sep: float = float("inf")
+    ring_samples: list[float] = field(default_factory=list)
+    belief_rings: list[tuple[int, float]] = field(default_factory=list)
+    timeline: list[dict[str, Any]] = field(default_factory=list)
+    accuracies: list[tuple[float, float]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.truth = self.world.ignition()
+        self.belief = initial_belief(self.world.scenario, self.world.fuel)
+        key, seed = self.world.scenario.key, self.world.seed
+        self.fire_rng = generator(key, seed, "fire")
+        self.obs_rng = generator(key, seed, "observation")
+
+    @property
+    def scenario(self) -> Scenario:
+        return self.world.scenario
+
+    def helicopters(self, t: int) -> int:
+        tl = self.scenario.timeline
+        n = int(t >= tl.helicopter_on_station_min)
+        if self.dispatch_t is not None and t >= self.second_on_station():
+            n += 1
+        return n
+
+    def second_on_station(self) -> int:
+        assert self.dispatch_t is not None
+        return self.dispatch_t + self.scenario.timeline.second_helicopter_delay_min
+
+    def next_drop(self, t: int) -> int | None:
+        tl = self.scenario.timeline
+        for u in range(t, tl.minutes):
+            if tl.is_drop_minute(u):
+                return u
+        return None
+
+    def observe(self, t: int) -> None:
+        sc = self.scenario
+        if self.perfect_information:
+            self.belief = perfect_belief(self.truth, self.belief)
+            return
+        mask = np.zeros(sc.shape, dtype=bool)
+        if self.drones is not None:
+            before = self.prev_drones or self.drones
+            for a, b in zip(before, self.drones, strict=True):
+                mask |= observe(sample_points(a, b, sc), sc, self.obs_rng)
+        self.belief = update_belief(self.belief, self.truth, mask, sc)
+
+    def view(self, t: int) -> View:
+        return View(
+            t=t,
+            scenario=self.scenario,
+            belief=self.belief,
+            drones=self.drones,
+            model=self.world.model.frozen(t),
+            helicopters=self.helicopters(t),
+            next_drop_t=self.next_drop(t),
+            ring_history=tuple(self.belief_rings),
+            pending_drops=self.pending,
+            truth=self.truth if self.perfect_information else None,
+            rng_key=f"{self.scenario.key}/{self.world.seed}",
+        )
+
+    def minute(self, t: int) -> bool:
+        """Run minute ``t``; False when the episode has ended."""
+        sc = self.scenario
+        tl = sc.timeline
+        if self.drones is None and t >= tl.drones_on_station_min:
+            self.drones = sc.airspace.drone_start  # type: ignore[assignment]
+        self.observe(t)
+        drop_now = tl.is_drop_minute(t)
+        if drop_now:
+            radius = metrics.ring_radius_m(self.belief.burning, sc.fire_origin, sc.cell_m)
+            self.belief_rings.append((t, radius))
+        decision = self.controller.decide(self.view(t))
+        if decision.dispatch and self.dispatch_t is None:
+            self.dispatch_t = t
+        if decision.drops is not None:
+            self.pending = tuple(decision.drops)
+        applied: tuple[Drop, ...] = ()
+        if drop_now:
+            applied = self.pending[: self.helicopters(t)]
+            self.pending = ()
+        aoa = tuple(axis_of_advance(d, sc) for d in (applied or self.pending))
+        self.account_drones(aoa)
+        record = self.record(t, applied, aoa, decision)
+        self.timeline.append(record.metrics)
+        if self.on_minute is not None:
+            self.on_minute(record)
+        self.move_drones(decision)
+        suppression = suppression_for(applied, sc) if applied else None
+        self.drops_done += len(applied)
+        self.truth = self.world.model.step(self.truth, t, self.fire_rng, suppression)
+        if tl.is_drop_minute(t):
+            self.ring_samples.append(
+                metrics.ring_radius_m(self.truth.burning, sc.fire_origin, sc.cell_m)
+            )
+        return self.truth.burning.any() and not metrics.reached_edge(self.truth.burning)
+
+    def account_drones(self, aoa: tuple[AOA, ...]) -> None:
+        if self.drones is None:
+            return
+        sc = self.scenario
+        sep = distance_m(self.drones[0], self.drones[1], sc.airspace.cell_m)
+        self.min_sep = min(self.min_sep, sep)
+        for segment in aoa:
+            for d in self.drones:
+                if distance_to_aoa_m(d, segment, sc) < sc.airspace.keepout_m:
+                    self.incursions += 1
+
+    def move_drones(self, decision: Decision) -> None:
+        self.prev_drones = self.drones
+        if self.drones is None or decision.moves is None:
+            return
+        m1, m2 = split_joint(decision.moves)
+        spec = self.scenario.airspace
+        new = (move(self.drones[0], m1), move(self.drones[1], m2))
+        if not all(inside(p, spec) for p in new) or new[0] == new[1]:
+            raise ValueError(f"invalid joint move {decision.moves} at {self.drones}")
+        self.drones = new
+
+    def record(
+        self, t: int, applied: tuple[Drop, ...], aoa: tuple[AOA, ...], decision: Decision
+    ) -> MinuteRecord:
+        sc = self.scenario
+        truth = self.truth
+        acc, acc_b = accuracy(self.belief.burning, truth.burning)
+        self.accuracies.append((acc, acc_b))
+        wind = self.world.wind.at(t)
+        row: dict[str, Any] = {
+            "t_min": t,
+            "burning_cells": int(np.count_nonzero(truth.burning)),
+            "burned_cells": int(np.count_nonzero(truth.burned)),
+            "resources_destroyed": metrics.resources_destroyed(truth.ignited, sc.resources),
+            "ring_radius_m": metrics.ring_radius_m(truth.burning, sc.fire_origin, sc.cell_m),
+            "belief_accuracy": acc,
+            "belief_accuracy_burning": acc_b,
+            "wind_from_deg": round(wind[0], 2),
+            "wind_mps": round(wind[1], 3),
+            "helicopters": self.helicopters(t),
+            "drones": ""
+            if self.drones is None
+            else ";".join(",".join(map(str, d)) for d in self.drones),
+            "drops": ";".join(d.label(sc) for d in applied),
+            "planned_drops": ";".join(d.label(sc) for d in self.pending),
+        }
+        for k, v in decision.info.items():
+            row[k] = v
+        return MinuteRecord(t, truth, self.belief, self.drones, applied, aoa, wind, row, decision)
+
+
+def run_episode(
+    scenario: Scenario,
+    seed: int,
+    controller: Controller | None = None,
+    *,
+    minutes: int | None = None,
+    perfect_information: bool = False,
+    on_minute: Callable[[MinuteRecord], None] | None = None,
+) -> EpisodeResult:
+    """Simulate one episode; the same (scenario, seed, controller) gives the same result."""
+    started = time.perf_counter()
+    horizon = scenario.timeline.minutes if minutes is None else minutes
+    if not 1 <= horizon <= scenario.timeline.minutes:
+        raise ValueError(f"minutes must be in [1, {scenario.timeline.minutes}], got {horizon}")
+    run = _Run(World.create(scenario, seed), controller or Idle(), perfect_information, on_minute)
+    t = 0
+    running = True
+    while running and t < horizon:
+        running = run.minute(t)
+        t += 1
+    return EpisodeResult(_summary(run, t, started), run.timeline)
+
+
+def _summary(run: _Run, t_end: int, started: float) -> dict[str, Any]:
+    sc = run.scenario
+    truth = run.truth
+    burning = int(np.count_nonzero(truth.burning))
+    edge = metrics.reached_edge(truth.burning)
+    status = metrics.final_status(burning, edge, run.ring_samples, sc.spread.containment_window)
+    accs = np.array(run.accuracies[sc.timeline.drones_on_station_min :] or [(1.0, 1.0)])
+    return {
+        "scenario": sc.key,
+        "spread": sc.spread.name,
+        "seed": run.world.seed,
+        "minutes": t_end,
+        "resources_destroyed": metrics.resources_destroyed(truth.ignited, sc.resources),
+        "burning_cells": burning,
+        "burned_cells": int(np.count_nonzero(truth.burned)),
+        "ring_radius_m": metrics.ring_radius_m(truth.burning, sc.fire_origin, sc.cell_m),
+        "status": status,
+        "reached_edge": edge,
+        "drops": run.drops_done,
+        "early_dispatch_t_min": run.dispatch_t,
+        "belief_accuracy": float(accs[:, 0].mean()),
+        "belief_accuracy_burning": float(accs[:, 1].mean()),
+        "min_drone_separation_m": None if run.min_sep == float("inf") else run.min_sep,
+        "keepout_incursions": run.incursions,
+        "wall_time_s": time.perf_counter() - started,
+    }

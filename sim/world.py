@@ -1,0 +1,106 @@
+"""The fire world of one episode: the draws fixed at ignition and the generative model.
+
+:class:`FireModel` is the pure generative model ``step(state, t, rng, suppression)`` used
+by the world's truth and, with what the ground station knows, by the planners' internal
+propagation (which knows the current wind and elevation but only the mean fuel).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim import fire, kernels
+from sim.fire import FireState, Suppression
+from sim.rng import generator
+from sim.scenario import Scenario
+from sim.wind import WindSeries, sample_wind
+
+
+class FireModel:
+    """Fire propagation over a scenario with a wind history.
+
+    ``frozen_at`` fixes the wind at one minute for every step (a planner knows the wind
+    now, not the wind to come). Survival kernels are cached per distinct wind.
+    """
+
+    def __init__(self, scenario: Scenario, wind: WindSeries, frozen_at: int | None = None):
+        self.scenario = scenario
+        self.wind = wind
+        self.frozen_at = frozen_at
+        self._static = kernels.static_factors(scenario)
+        self._cache: dict[tuple[float, float], np.ndarray] = {}
+
+    def frozen(self, t: int) -> FireModel:
+        """The same model with the wind of minute ``t`` for ever after (shares the cache)."""
+        other = FireModel.__new__(FireModel)
+        other.scenario, other.wind, other.frozen_at = self.scenario, self.wind, t
+        other._static, other._cache = self._static, self._cache
+        return other
+
+    def q(self, t: int) -> np.ndarray:
+        """Survival kernels 1 - p(x, x'), (8, H, W), for minute ``t``."""
+        direction, speed = self.wind.at(t if self.frozen_at is None else self.frozen_at)
+        key = (direction, speed)
+        q = self._cache.get(key)
+        if q is None:
+            f = self.scenario.fire
+            w = kernels.wind_factors(
+                direction, speed * self.scenario.spread.wind_factor, f.wind_c1, f.wind_c2
+            )
+            q = kernels.survival(self._static, w)
+            if len(self._cache) > 256:
+                self._cache.clear()
+            self._cache[key] = q
+        return q
+
+    def step(
+        self,
+        state: FireState,
+        t: int,
+        rng: np.random.Generator,
+        suppression: Suppression | None = None,
+    ) -> FireState:
+        return fire.step(state, self.q(t), self.scenario.fire.alpha, rng, suppression)
+
+    def propagate(
+        self, state: FireState, t: int, steps: int, rng: np.random.Generator
+    ) -> FireState:
+        """``steps`` minutes of unsuppressed fire from minute ``t``."""
+        for k in range(steps):
+            state = self.step(state, t + k, rng)
+        return state
+
+
+@dataclass(frozen=True)
+class World:
+    """What is drawn once per episode: the fuel and the wind history."""
+
+    scenario: Scenario
+    seed: int
+    fuel: np.ndarray
+    wind: WindSeries
+    model: FireModel = field(repr=False)
+
+    @classmethod
+    def create(cls, scenario: Scenario, seed: int) -> World:
+        fuel = draw_fuel(scenario, generator(scenario.key, seed, "fuel"))
+        wind = sample_wind(
+            scenario.wind, scenario.timeline.minutes, generator(scenario.key, seed, "wind")
+        )
+        return cls(scenario, seed, fuel, wind, FireModel(scenario, wind))
+
+    def ignition(self) -> FireState:
+        return FireState.ignite(self.fuel, self.scenario.fire.ignition)
+
+
+def draw_fuel(scenario: Scenario, rng: np.random.Generator) -> np.ndarray:
+    """Integer fuel per cell: the scenario's raster, or uniform in its fuel type's range."""
+    if scenario.fuel_map is not None:
+        return scenario.fuel_map.astype(np.int16, copy=True)
+    lo = np.array([t.min for t in scenario.fuel_types])[scenario.fuel_type_map]
+    hi = np.array([t.max for t in scenario.fuel_types])[scenario.fuel_type_map]
+    fuel = rng.integers(lo, hi + 1).astype(np.int16)
+    fuel.setflags(write=False)
+    return fuel
