@@ -1,0 +1,82 @@
+"""The ground-station side of MAVLink: links, discovery, telemetry, commands, transfers.
+
+Layers, each importing only those above it in this list:
+
+- ``_wire``: pymavlink in MAVLink 2 (ardupilotmega dialect);
+  ``MissionItem`` <-> ``MISSION_ITEM_INT``.
+- ``clock``, ``tlog``, ``signing``: injected time, tlog recording, MAVLink 2 signing.
+- ``link``: the :class:`Link` seam and :class:`MavlinkLink` over pymavlink connections;
+  ``memlink``: in-memory links with faults and simulated time, for tests.
+- ``operation``: the request/response state machine base (one timer, retries, one finish).
+- ``transfer``: the mission transfer engine (:class:`Upload`, :class:`Download`,
+  :class:`Clear` for mission, fence and rally); ``command``: commands with ACK and retry.
+- ``telemetry``: discovery by heartbeat, the telemetry cache, link-loss detection.
+- ``station``: :class:`GroundStation`, the loop that runs all of it on one link.
+- ``plans``: :func:`upload_and_verify` (upload, download back, compare).
+- ``testing``: :class:`MockAutopilot`, a vehicle with faults to order.
+
+Errors: transfers and commands never raise for what a vehicle does; they finish with a
+closed result enum (:class:`Result`, :class:`CommandResult`). Only a missing vehicle raises
+(:class:`NoVehicle`), and opening a link raises ``OSError``.
+"""
+
+from gcs_bridge.mavlink._wire import Address, Message, decode_item, encode_item
+from gcs_bridge.mavlink.clock import Clock, FakeClock, MonotonicClock
+from gcs_bridge.mavlink.command import Command, CommandConfig, CommandOutcome, CommandResult
+from gcs_bridge.mavlink.link import Link, LinkConfig, LinkStats, MavlinkLink, open_link
+from gcs_bridge.mavlink.plans import VerifiedUpload, compare_items, upload_and_verify
+from gcs_bridge.mavlink.signing import SigningConfig, key_from_hex, key_from_passphrase
+from gcs_bridge.mavlink.station import GroundStation, NoVehicle, StationConfig
+from gcs_bridge.mavlink.telemetry import FenceStatus, Position, Telemetry, VehicleInfo
+from gcs_bridge.mavlink.tlog import TlogWriter
+from gcs_bridge.mavlink.transfer import (
+    Clear,
+    Download,
+    Result,
+    Step,
+    TransferConfig,
+    TransferOutcome,
+    Upload,
+    validate_items,
+)
+
+__all__ = [
+    "Address",
+    "Clear",
+    "Clock",
+    "Command",
+    "CommandConfig",
+    "CommandOutcome",
+    "CommandResult",
+    "Download",
+    "FakeClock",
+    "FenceStatus",
+    "GroundStation",
+    "Link",
+    "LinkConfig",
+    "LinkStats",
+    "MavlinkLink",
+    "Message",
+    "MonotonicClock",
+    "NoVehicle",
+    "Position",
+    "Result",
+    "SigningConfig",
+    "StationConfig",
+    "Step",
+    "Telemetry",
+    "TlogWriter",
+    "TransferConfig",
+    "TransferOutcome",
+    "Upload",
+    "VehicleInfo",
+    "VerifiedUpload",
+    "compare_items",
+    "decode_item",
+    "encode_item",
+    "key_from_hex",
+    "key_from_passphrase",
+    "open_link",
+    "upload_and_verify",
+    "validate_items",
+]

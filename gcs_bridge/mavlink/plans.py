@@ -1,0 +1,121 @@
+"""Verified plan uploads: upload, download it back, compare.
+
+The comparison is what a vehicle may legitimately change: floats are compared at the wire
+precision (float32, NaN equal to NaN); ``*_INT`` frames equal their float twins (ArduPilot
+returns ``GLOBAL_RELATIVE_ALT`` for ``GLOBAL_RELATIVE_ALT_INT``); ``current`` is the
+vehicle's business after upload. ArduPilot's mission item 0 is home and the vehicle
+rewrites it, so it is skipped when ``ignore_home``.
+
+An upload whose final ACK was lost (a timeout after every item was sent) is settled by the
+download: if the vehicle holds exactly the plan, the upload succeeded.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from gcs_bridge.mavlink.station import GroundStation
+from gcs_bridge.mavlink.transfer import Result, TransferOutcome
+from mission.items import Frame, MissionItem, MissionType
+
+__all__ = ["VerifiedUpload", "compare_items", "upload_and_verify"]
+
+_F32 = struct.Struct("<f")
+_FLOAT_TWIN = {
+    Frame.GLOBAL_INT: Frame.GLOBAL,
+    Frame.GLOBAL_RELATIVE_ALT_INT: Frame.GLOBAL_RELATIVE_ALT,
+    11: 10,
+}
+_FLOATS = ("param1", "param2", "param3", "param4", "z")
+_EXACT = ("seq", "command", "autocontinue", "x", "y", "mission_type")
+
+
+def _same_f32(a: float, b: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return _F32.pack(a) == _F32.pack(b)
+
+
+def compare_items(
+    sent: Sequence[MissionItem], received: Sequence[MissionItem], ignore_home: bool = False
+) -> list[str]:
+    """How ``received`` differs from ``sent`` (empty when they are the same plan)."""
+    if len(sent) != len(received):
+        return [f"{len(received)} items on the vehicle, {len(sent)} sent"]
+    problems = []
+    for a, b in zip(sent, received, strict=True):
+        if ignore_home and a.seq == 0 and a.mission_type == MissionType.MISSION:
+            continue
+        fields = [f for f in _EXACT if getattr(a, f) != getattr(b, f)]
+        if _FLOAT_TWIN.get(a.frame, a.frame) != _FLOAT_TWIN.get(b.frame, b.frame):
+            fields.append("frame")
+        fields += [f for f in _FLOATS if not _same_f32(getattr(a, f), getattr(b, f))]
+        if fields:
+            diff = ", ".join(f"{f} {getattr(a, f)!r} -> {getattr(b, f)!r}" for f in fields)
+            problems.append(f"item {a.seq}: {diff}")
+    return problems
+
+
+@dataclass(frozen=True)
+class VerifiedUpload:
+    """``result`` (``MISMATCH`` when the download differs), both transfers, differences."""
+
+    result: Result
+    mission_type: MissionType
+    upload: TransferOutcome
+    download: TransferOutcome | None
+    differences: tuple[str, ...] = ()
+    elapsed_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.result is Result.SUCCESS
+
+    def describe(self) -> str:
+        if self.ok:
+            count = len(self.download.items) if self.download is not None else 0
+            return f"{count} items verified"
+        if self.result is Result.MISMATCH:
+            return f"{self.result.value}: " + "; ".join(self.differences[:3])
+        if self.download is not None:
+            return f"download back: {self.download.describe()}"
+        return self.upload.describe()
+
+
+def upload_and_verify(
+    station: GroundStation,
+    sysid: int,
+    items: Sequence[MissionItem],
+    mission_type: MissionType,
+    ignore_home: bool | None = None,
+) -> VerifiedUpload:
+    """Upload ``items`` (or clear, when empty) to vehicle ``sysid`` and download them back.
+
+    ``ignore_home`` defaults to whether the vehicle is an ArduPilot (known from its heartbeat).
+    """
+    start = station.clock.now()
+    mission_type = MissionType(mission_type)
+    if ignore_home is None:
+        info = station.telemetry.vehicle(sysid)
+        ignore_home = info is not None and info.is_ardupilot
+    sent = (
+        station.upload(sysid, items, mission_type) if items else station.clear(sysid, mission_type)
+    )
+    ack_lost = sent.result is Result.TIMEOUT and sent.all_items_sent
+    if not sent.ok and not ack_lost:
+        return VerifiedUpload(
+            sent.result, mission_type, sent, None, (), station.clock.now() - start
+        )
+    back = station.download(sysid, mission_type)
+    if not back.ok:
+        return VerifiedUpload(
+            back.result, mission_type, sent, back, (), station.clock.now() - start
+        )
+    differences = tuple(compare_items(items, back.items, ignore_home))
+    result = Result.MISMATCH if differences else Result.SUCCESS
+    return VerifiedUpload(
+        result, mission_type, sent, back, differences, station.clock.now() - start
+    )

@@ -1,0 +1,201 @@
+"""The ground station: one link, its vehicles, and the operations running on it.
+
+Single-threaded and driven by :meth:`GroundStation.pump`: it waits for input (at most
+until the next timeout of a running operation or heartbeat), feeds every received
+message to the telemetry cache and to each running operation, polls their timers, sends
+our 1 Hz heartbeat and reports vehicles found or lost. The blocking helpers
+(:meth:`~GroundStation.run`, :meth:`~GroundStation.upload` ...) pump until their operation
+finishes, so heartbeats keep flowing during a transfer. Several operations, on several
+vehicles, may run at once: start them with :meth:`~GroundStation.start` and
+:meth:`~GroundStation.run_all` them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+from gcs_bridge.mavlink._wire import Address, Message, mavlink
+from gcs_bridge.mavlink.clock import Clock, MonotonicClock
+from gcs_bridge.mavlink.command import Command, CommandConfig, CommandOutcome
+from gcs_bridge.mavlink.link import Link
+from gcs_bridge.mavlink.operation import Operation
+from gcs_bridge.mavlink.telemetry import Telemetry, VehicleInfo
+from gcs_bridge.mavlink.transfer import Clear, Download, TransferConfig, TransferOutcome, Upload
+from mission.items import MissionItem, MissionType
+
+__all__ = ["GroundStation", "NoVehicle", "StationConfig"]
+
+OutcomeT = TypeVar("OutcomeT")
+
+
+class NoVehicle(Exception):
+    """No vehicle (or not the one asked for) was heard in time."""
+
+
+@dataclass(frozen=True)
+class StationConfig:
+    """``heartbeat_period_s``: our GCS heartbeat (default 1 s; 0 sends none).
+    ``link_loss_timeout_s``: a vehicle silent this long is lost (default 5 s, ArduPilot's
+    ``FS_GCS_TIMEOUT``). ``transfer`` and ``command``: their timeouts and retries."""
+
+    heartbeat_period_s: float = 1.0
+    link_loss_timeout_s: float = 5.0
+    transfer: TransferConfig = field(default_factory=TransferConfig)
+    command: CommandConfig = field(default_factory=CommandConfig)
+
+
+class GroundStation:
+    """The ground-station side of a :class:`~gcs_bridge.mavlink.link.Link`."""
+
+    def __init__(
+        self,
+        link: Link,
+        clock: Clock | None = None,
+        config: StationConfig = StationConfig(),
+        on_discovered: Callable[[VehicleInfo], None] | None = None,
+        on_lost: Callable[[int], None] | None = None,
+    ) -> None:
+        self.link = link
+        self.clock = clock if clock is not None else MonotonicClock()
+        self.config = config
+        self.telemetry = Telemetry(config.link_loss_timeout_s)
+        self.on_discovered = on_discovered
+        self.on_lost = on_lost
+        self._operations: list[Operation[Any]] = []
+        self._next_heartbeat = self.clock.now()
+        self._lost: set[int] = set()
+        self.send_errors = 0
+
+    # -- the loop ------------------------------------------------------------------
+    def pump(self, max_wait: float = 0.0) -> None:
+        """Handle what has arrived, waiting up to ``max_wait`` s (less if a timer is due)."""
+        self._beat()
+        wait = min(max_wait, max(0.0, self._next_due() - self.clock.now()))
+        msg = self.link.recv()
+        if msg is None and wait > 0:
+            self.link.wait(wait)
+            msg = self.link.recv()
+        while msg is not None:
+            self._dispatch(msg)
+            msg = self.link.recv()
+        for op in self._operations:
+            op.poll()
+        self._operations = [op for op in self._operations if not op.done]
+        self._check_lost()
+        self._beat()
+
+    def _dispatch(self, msg: Message) -> None:
+        found = self.telemetry.update(msg, self.clock.now())
+        if found is not None and self.on_discovered is not None:
+            self.on_discovered(found)
+        if msg.get_type() == "HEARTBEAT":
+            self._lost.discard(msg.get_srcSystem())
+        for op in self._operations:
+            op.handle(msg)
+
+    def _next_due(self) -> float:
+        due = [op.deadline for op in self._operations if op.deadline is not None]
+        if self.config.heartbeat_period_s > 0:
+            due.append(self._next_heartbeat)
+        return min(due, default=self.clock.now() + 3600.0)
+
+    def _beat(self) -> None:
+        period = self.config.heartbeat_period_s
+        now = self.clock.now()
+        if period <= 0 or now < self._next_heartbeat:
+            return
+        self._next_heartbeat = now + period
+        try:
+            self.link.send(
+                mavlink.MAVLink_heartbeat_message(
+                    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                    mavlink.MAV_STATE_ACTIVE, 3,
+                )
+            )  # fmt: skip
+        except OSError:
+            self.send_errors += 1
+
+    def _check_lost(self) -> None:
+        for sysid in self.telemetry.lost(self.clock.now()):
+            if sysid not in self._lost:
+                self._lost.add(sysid)
+                if self.on_lost is not None:
+                    self.on_lost(sysid)
+
+    # -- operations ----------------------------------------------------------------
+    def start(self, op: Operation[OutcomeT]) -> Operation[OutcomeT]:
+        """Start ``op`` and keep it running on every :meth:`pump`."""
+        op.start()
+        if not op.done:
+            self._operations.append(op)
+        return op
+
+    def run(self, op: Operation[OutcomeT]) -> OutcomeT:
+        """Start ``op`` and pump until it finishes; its outcome."""
+        self.start(op)
+        self.run_all([op])
+        assert op.outcome is not None
+        return op.outcome
+
+    def run_all(self, ops: Iterable[Operation[Any]]) -> None:
+        """Pump until every one of the (started) ``ops`` has finished."""
+        pending = list(ops)
+        while any(not op.done for op in pending):
+            self.pump(max_wait=1.0)
+
+    def wait_vehicle(self, sysid: int | None = None, timeout: float = 10.0) -> VehicleInfo:
+        """The vehicle ``sysid`` (or the first one heard); :class:`NoVehicle` after ``timeout``."""
+        end = self.clock.now() + timeout
+        while True:
+            found = self._find(sysid)
+            if found is not None:
+                return found
+            remaining = end - self.clock.now()
+            if remaining <= 0:
+                which = "any vehicle" if sysid is None else f"vehicle {sysid}"
+                raise NoVehicle(f"no heartbeat from {which} within {timeout:g} s")
+            self.pump(max_wait=min(remaining, 0.1))
+
+    def _find(self, sysid: int | None) -> VehicleInfo | None:
+        vehicles = self.telemetry.vehicles()
+        if sysid is not None:
+            return self.telemetry.vehicle(sysid)
+        return vehicles[0] if vehicles else None
+
+    def target(self, sysid: int) -> Address:
+        """The autopilot address of vehicle ``sysid`` (component 1 until heard)."""
+        info = self.telemetry.vehicle(sysid)
+        return Address(sysid, info.component_id if info else mavlink.MAV_COMP_ID_AUTOPILOT1)
+
+    # -- blocking helpers ----------------------------------------------------------
+    def upload(
+        self, sysid: int, items: Sequence[MissionItem], mission_type: MissionType
+    ) -> TransferOutcome:
+        return self.run(Upload(items, mission_type, *self._ends(sysid), self.config.transfer))
+
+    def download(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
+        return self.run(Download(mission_type, *self._ends(sysid), self.config.transfer))
+
+    def clear(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
+        return self.run(Clear(mission_type, *self._ends(sysid), self.config.transfer))
+
+    def command(
+        self, sysid: int, command: int, params: Sequence[float] = (), frame: int | None = None
+    ) -> CommandOutcome:
+        """``COMMAND_LONG`` (or ``COMMAND_INT`` with ``frame``) with ACK and retry."""
+        return self.run(
+            Command(command, params, *self._ends(sysid), self.config.command, frame=frame)
+        )
+
+    def _ends(self, sysid: int) -> tuple[Address, Address, Callable[[Message], None], Clock]:
+        return self.target(sysid), self.link.address, self.link.send, self.clock
+
+    def close(self) -> None:
+        for op in self._operations:
+            cancel = getattr(op, "cancel", None)
+            if cancel is not None:
+                cancel()
+        self._operations.clear()
+        self.link.close()

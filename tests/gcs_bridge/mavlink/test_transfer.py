@@ -1,0 +1,416 @@
+"""The transfer state machines, message by message, with a fake clock and sender."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from gcs_bridge.mavlink import (
+    Address,
+    Clear,
+    Download,
+    FakeClock,
+    Result,
+    Step,
+    TransferConfig,
+    Upload,
+    decode_item,
+)
+from gcs_bridge.mavlink._wire import mavlink
+from mission.items import MissionItem, MissionType
+from tests.gcs_bridge.mavlink.helpers import (
+    GCS,
+    VEHICLE,
+    Recorder,
+    ack,
+    count,
+    from_vehicle,
+    item_msg,
+    request,
+    waypoints,
+)
+
+CONFIG = TransferConfig()
+ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
+
+
+def make_upload(items, mission_type=MissionType.MISSION, config=CONFIG):
+    clock, sender = FakeClock(), Recorder()
+    upload = Upload(items, mission_type, VEHICLE, GCS, sender, clock, config)
+    return upload, sender, clock
+
+
+def make_download(mission_type=MissionType.MISSION, config=CONFIG):
+    clock, sender = FakeClock(), Recorder()
+    return Download(mission_type, VEHICLE, GCS, sender, clock, config), sender, clock
+
+
+def serve_upload(upload, n, mission_type=0):
+    for seq in range(n):
+        upload.handle(request(seq, mission_type))
+    upload.handle(ack(ACCEPTED, mission_type))
+
+
+# -- upload --------------------------------------------------------------------------
+def test_upload_sends_count_then_each_requested_item_and_succeeds_on_ack():
+    items = waypoints(5)
+    upload, sender, _ = make_upload(items)
+    upload.start()
+    assert sender.types() == ["MISSION_COUNT"]
+    assert sender.last().count == 5
+    assert upload.step is Step.SEND_COUNT
+    for seq in range(5):
+        upload.handle(request(seq))
+        assert sender.last().get_type() == "MISSION_ITEM_INT"
+        assert decode_item(sender.last()) == items[seq]
+    assert upload.step is Step.SEND_ITEMS
+    upload.handle(ack(ACCEPTED))
+    assert upload.done
+    assert upload.outcome.result is Result.SUCCESS
+    assert upload.step is Step.DONE
+
+
+def test_upload_of_fence_uses_fence_mission_type_throughout():
+    items = waypoints(4, MissionType.FENCE)
+    upload, sender, _ = make_upload(items, MissionType.FENCE)
+    upload.start()
+    upload.handle(request(0, mission_type=0))  # a mission request is not ours
+    assert sender.types() == ["MISSION_COUNT"]
+    serve_upload(upload, 4, mission_type=1)
+    assert upload.outcome.ok
+    assert {m.mission_type for m in sender.sent} == {1}
+
+
+def test_upload_rejects_two_current_items_before_sending():
+    items = [MissionItem(seq=i, command=16, current=1) for i in range(2)]
+    upload, sender, _ = make_upload(items)
+    upload.start()
+    assert upload.outcome.result is Result.INVALID_INPUT
+    assert "exactly one current" in upload.outcome.detail
+    assert sender.sent == []
+
+
+@pytest.mark.parametrize(
+    ("items", "why"),
+    [
+        ([], "nothing to upload"),
+        ([MissionItem(seq=1, command=16, current=1)], "seq"),
+        ([MissionItem(seq=0, command=16, current=1, mission_type=MissionType.FENCE)], "type"),
+        ([MissionItem(seq=0, command=16, current=0)], "exactly one current"),
+        ([MissionItem(seq=0, command=16, current=1, x=2**31)], "int32"),
+        ([MissionItem(seq=0, command=70000, current=1)], "out of range"),
+    ],
+)
+def test_upload_rejects_invalid_input_before_sending(items, why):
+    upload, sender, _ = make_upload(items)
+    upload.start()
+    assert upload.outcome.result is Result.INVALID_INPUT
+    assert why in upload.outcome.detail
+    assert sender.sent == []
+
+
+def test_upload_resends_count_when_vehicle_is_silent_then_times_out():
+    upload, sender, clock = make_upload(waypoints(3))
+    upload.start()
+    for _ in range(CONFIG.max_retries):
+        clock.advance(CONFIG.timeout_s)
+        upload.poll()
+    assert sender.types() == ["MISSION_COUNT"] * (1 + CONFIG.max_retries)
+    assert not upload.done
+    clock.advance(CONFIG.timeout_s)
+    upload.poll()
+    assert upload.outcome.result is Result.TIMEOUT
+    assert "never requested" in upload.outcome.detail
+
+
+def test_upload_resends_items_but_gives_up_after_some_retries():
+    upload, sender, clock = make_upload(waypoints(3))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))
+    sent_before = len(sender.sent)
+    for _ in range(CONFIG.max_retries + 1):
+        clock.advance(CONFIG.item_timeout_s)
+        upload.poll()
+    resent = sender.sent[sent_before:]
+    assert [m.seq for m in resent] == [1] * CONFIG.max_retries
+    assert upload.outcome.result is Result.TIMEOUT
+    assert "after item 1" in upload.outcome.detail
+    assert upload.outcome.retries == CONFIG.max_retries
+
+
+def test_upload_progress_resets_the_retry_count():
+    upload, _, clock = make_upload(waypoints(3))
+    upload.start()
+    for seq in range(3):
+        for _ in range(CONFIG.max_retries):
+            clock.advance(CONFIG.item_timeout_s if seq else CONFIG.timeout_s)
+            upload.poll()
+        upload.handle(request(seq))
+    upload.handle(ack(ACCEPTED))
+    assert upload.outcome.ok
+    assert upload.outcome.retries == 3 * CONFIG.max_retries
+
+
+def test_upload_tolerates_ardupilot_invalid_sequence_nack():
+    upload, sender, _ = make_upload(waypoints(4))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))
+    upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
+    assert not upload.done
+    upload.handle(request(1))
+    upload.handle(request(2))
+    upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
+    upload.handle(request(3))
+    upload.handle(ack(ACCEPTED))
+    assert upload.outcome.ok
+    assert upload.outcome.nacks_tolerated == 2
+    assert [m.seq for m in sender.sent[1:]] == [0, 1, 1, 2, 3]
+
+
+def test_upload_times_out_reporting_nacks_when_vehicle_stops_after_one():
+    upload, _, clock = make_upload(waypoints(4))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
+    for _ in range(CONFIG.max_retries + 1):
+        clock.advance(CONFIG.item_timeout_s)
+        upload.poll()
+    assert upload.outcome.result is Result.TIMEOUT
+    assert "INVALID_SEQUENCE" in upload.outcome.detail
+
+
+@pytest.mark.parametrize(
+    ("code", "result"),
+    [
+        (mavlink.MAV_MISSION_NO_SPACE, Result.NO_SPACE),
+        (mavlink.MAV_MISSION_DENIED, Result.DENIED),
+        (mavlink.MAV_MISSION_UNSUPPORTED, Result.UNSUPPORTED),
+        (mavlink.MAV_MISSION_UNSUPPORTED_FRAME, Result.UNSUPPORTED_FRAME),
+        (mavlink.MAV_MISSION_INVALID_PARAM5_X, Result.INVALID_PARAM),
+        (mavlink.MAV_MISSION_ERROR, Result.VEHICLE_ERROR),
+        (mavlink.MAV_MISSION_OPERATION_CANCELLED, Result.CANCELLED),
+        (99, Result.VEHICLE_ERROR),
+    ],
+)
+def test_upload_fails_on_error_ack_and_reports_it(code, result):
+    upload, _, _ = make_upload(waypoints(3))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(ack(code))
+    assert upload.outcome.result is result
+    assert upload.outcome.ack_code == code
+    assert "vehicle answered" in upload.outcome.detail
+
+
+def test_upload_ignores_stale_accepted_ack_before_last_item():
+    upload, _, _ = make_upload(waypoints(3))
+    upload.start()
+    upload.handle(ack(ACCEPTED))
+    upload.handle(request(0))
+    upload.handle(ack(ACCEPTED))
+    assert not upload.done
+    upload.handle(request(1))
+    upload.handle(request(2))
+    upload.handle(ack(ACCEPTED))
+    assert upload.outcome.ok
+
+
+def test_upload_answers_repeated_and_earlier_requests_and_ignores_out_of_range():
+    items = waypoints(3)
+    upload, sender, _ = make_upload(items)
+    upload.start()
+    for seq in (0, 0, 1, 0, 7, 1, 2):
+        upload.handle(request(seq))
+    assert [m.seq for m in sender.sent[1:]] == [0, 0, 1, 0, 1, 2]
+    assert upload.ignored == 1
+
+
+def test_upload_answers_deprecated_mission_request_with_item_int():
+    upload, sender, _ = make_upload(waypoints(1))
+    upload.start()
+    upload.handle(
+        from_vehicle(mavlink.MAVLink_mission_request_message(GCS.system, GCS.component, 0, 0))
+    )
+    assert sender.last().get_type() == "MISSION_ITEM_INT"
+
+
+def test_upload_ignores_other_systems_and_messages_for_other_gcs():
+    upload, sender, _ = make_upload(waypoints(2))
+    upload.start()
+    upload.handle(request(0, src=Address(2, 1)))
+    upload.handle(from_vehicle(mavlink.MAVLink_mission_request_int_message(254, 190, 0, 0)))
+    assert sender.types() == ["MISSION_COUNT"]
+
+
+def test_upload_waits_for_ack_after_last_item_and_reports_it_lost():
+    upload, sender, clock = make_upload(waypoints(2))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))
+    for _ in range(CONFIG.max_retries + 1):
+        clock.advance(CONFIG.timeout_s)
+        upload.poll()
+    assert [m.seq for m in sender.sent[3:]] == [1] * CONFIG.max_retries
+    assert upload.outcome.result is Result.TIMEOUT
+    assert upload.outcome.all_items_sent
+    assert "no MISSION_ACK" in upload.outcome.detail
+
+
+def test_upload_reports_connection_error_when_link_fails():
+    upload, sender, _ = make_upload(waypoints(2))
+    sender.fail = True
+    upload.start()
+    assert upload.outcome.result is Result.CONNECTION_ERROR
+
+
+def test_upload_cancel_tells_vehicle_and_finishes_cancelled():
+    upload, sender, _ = make_upload(waypoints(2))
+    upload.start()
+    upload.handle(request(0))
+    upload.cancel()
+    assert upload.outcome.result is Result.CANCELLED
+    assert sender.last().get_type() == "MISSION_ACK"
+    assert sender.last().type == mavlink.MAV_MISSION_OPERATION_CANCELLED
+    upload.handle(request(1))
+    assert sender.last().get_type() == "MISSION_ACK"
+
+
+def test_operation_starts_only_once():
+    upload, _, _ = make_upload(waypoints(1))
+    upload.start()
+    with pytest.raises(RuntimeError):
+        upload.start()
+
+
+def test_upload_does_not_crash_on_random_messages():
+    rng = random.Random(5)
+    upload, _, _ = make_upload(waypoints(5))
+    upload.start()
+    classes = [
+        mavlink.MAVLink_mission_request_int_message,
+        mavlink.MAVLink_mission_ack_message,
+        mavlink.MAVLink_mission_count_message,
+    ]
+    for _ in range(500):
+        cls = rng.choice(classes)
+        fields = [255, 190] + [rng.randrange(0, 70) for _ in range(len(cls.fieldnames) - 2)]
+        upload.handle(from_vehicle(cls(*fields)))
+    assert upload.outcome is None or isinstance(upload.outcome.result, Result)
+
+
+# -- download ------------------------------------------------------------------------
+def test_download_requests_list_then_each_item_and_acks():
+    items = waypoints(4)
+    download, sender, _ = make_download()
+    download.start()
+    assert sender.types() == ["MISSION_REQUEST_LIST"]
+    download.handle(count(4))
+    for item in items:
+        assert sender.last().get_type() == "MISSION_REQUEST_INT"
+        assert sender.last().seq == item.seq
+        download.handle(item_msg(item))
+    assert sender.last().get_type() == "MISSION_ACK"
+    assert sender.last().type == ACCEPTED
+    assert download.outcome.ok
+    assert list(download.outcome.items) == items
+
+
+def test_download_of_empty_plan_acks_and_returns_nothing():
+    download, sender, _ = make_download(MissionType.RALLY)
+    download.start()
+    download.handle(count(0, mission_type=2))
+    assert download.outcome.ok
+    assert download.outcome.items == ()
+    assert sender.types() == ["MISSION_REQUEST_LIST", "MISSION_ACK"]
+
+
+def test_download_times_out_when_vehicle_silent():
+    download, sender, clock = make_download()
+    download.start()
+    for _ in range(CONFIG.max_retries + 1):
+        clock.advance(CONFIG.timeout_s)
+        download.poll()
+    assert sender.types() == ["MISSION_REQUEST_LIST"] * (1 + CONFIG.max_retries)
+    assert download.outcome.result is Result.TIMEOUT
+    assert "never answered" in download.outcome.detail
+
+
+def test_download_re_requests_lost_item_and_ignores_duplicates():
+    items = waypoints(3)
+    download, sender, clock = make_download()
+    download.start()
+    download.handle(count(3))
+    download.handle(item_msg(items[0]))
+    clock.advance(CONFIG.item_timeout_s)
+    download.poll()
+    assert [m.seq for m in sender.sent if m.get_type() == "MISSION_REQUEST_INT"] == [0, 1, 1]
+    download.handle(item_msg(items[0]))  # a late duplicate
+    download.handle(count(3))  # a duplicate count
+    download.handle(item_msg(items[1]))
+    download.handle(item_msg(items[2]))
+    assert download.outcome.ok
+    assert list(download.outcome.items) == items
+
+
+def test_download_re_requests_at_once_when_vehicle_skips_ahead():
+    items = waypoints(3)
+    download, sender, _ = make_download()
+    download.start()
+    download.handle(count(3))
+    download.handle(item_msg(items[2]))
+    assert [m.seq for m in sender.sent if m.get_type() == "MISSION_REQUEST_INT"] == [0, 0]
+
+
+def test_download_gives_up_after_retries_on_a_missing_item():
+    download, _, clock = make_download()
+    download.start()
+    download.handle(count(3))
+    for _ in range(CONFIG.max_retries + 1):
+        clock.advance(CONFIG.item_timeout_s)
+        download.poll()
+    assert download.outcome.result is Result.TIMEOUT
+    assert "item 0 of 3" in download.outcome.detail
+
+
+def test_download_fails_on_error_ack():
+    download, _, _ = make_download()
+    download.start()
+    download.handle(ack(mavlink.MAV_MISSION_DENIED))
+    assert download.outcome.result is Result.DENIED
+
+
+def test_download_ignores_items_of_other_store():
+    download, _, _ = make_download(MissionType.FENCE)
+    download.start()
+    download.handle(count(1, mission_type=0))
+    assert download.step is Step.REQUEST_LIST
+
+
+# -- clear ---------------------------------------------------------------------------
+def test_clear_sends_clear_all_and_succeeds_on_ack():
+    clock, sender = FakeClock(), Recorder()
+    clear = Clear(MissionType.FENCE, VEHICLE, GCS, sender, clock)
+    clear.start()
+    assert sender.types() == ["MISSION_CLEAR_ALL"]
+    assert sender.last().mission_type == 1
+    clear.handle(ack(ACCEPTED, mission_type=1))
+    assert clear.outcome.ok
+
+
+def test_clear_resends_then_times_out():
+    clock, sender = FakeClock(), Recorder()
+    clear = Clear(MissionType.MISSION, VEHICLE, GCS, sender, clock, TransferConfig(max_retries=2))
+    clear.start()
+    for _ in range(3):
+        clock.advance(CONFIG.timeout_s)
+        clear.poll()
+    assert sender.types() == ["MISSION_CLEAR_ALL"] * 3
+    assert clear.outcome.result is Result.TIMEOUT
+
+
+def test_transfer_config_rejects_impossible_values():
+    with pytest.raises(ValueError, match="positive"):
+        TransferConfig(timeout_s=0)
