@@ -73,3 +73,28 @@ class MissionItem:
     @property
     def lon_deg(self) -> float:
         return self.y * 1e-7
+
+
+class MissionResult(IntEnum):
+    """``MAV_MISSION_RESULT``: the outcome a ``MISSION_ACK`` carries."""
+
+    ACCEPTED = 0
+    ERROR = 1
+    UNSUPPORTED_FRAME = 2
+    UNSUPPORTED = 3
+    NO_SPACE = 4
+    INVALID = 5
+    INVALID_PARAM1 = 6
+    INVALID_PARAM2 = 7
+    INVALID_PARAM3 = 8
+    INVALID_PARAM4 = 9
+    INVALID_PARAM5_X = 10
+    INVALID_PARAM6_Y = 11
+    INVALID_PARAM7 = 12
+    INVALID_SEQUENCE = 13
+    DENIED = 14
+    OPERATION_CANCELLED = 15
+
+
+#: ``MAV_CMD_NAV_LOITER_TIME``: hold at a position for param1 seconds.
+NAV_LOITER_TIME = 19

@@ -1,0 +1,339 @@
+"""QGroundControl ``.plan`` files: read, validate, write.
+
+A :class:`Plan` holds what a vehicle stores: the mission items as they go on the wire (for
+ArduPilot, item 0 is home, which a ``.plan`` file keeps separately as
+``plannedHomePosition``), the fence as a :class:`~mission.fences.FencePlan` and the rally
+points. Every problem is a :class:`~mission.errors.PlanError` naming the file, the item
+and what is wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mission.errors import PlanError
+from mission.fences import CircleFence, FencePlan, PolygonFence
+from mission.items import Command, Frame, MissionItem, MissionResult, MissionType
+from mission.validation import check_item
+from mission.waypoints import Flavour
+
+__all__ = ["Plan", "plan_from_json", "plan_to_json", "read_plan", "write_plan"]
+
+_FIRMWARE = {"ardupilot": 3, "px4": 12}
+_QUADROTOR = 2
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A mission (wire items), a fence, rally points (lat, lon, alt above home) and home.
+
+    ``home`` is (lat, lon, alt AMSL). For ``flavour="ardupilot"`` and a non-empty mission,
+    ``mission[0]`` is the home item; ``home`` defaults to its position.
+    """
+
+    mission: tuple[MissionItem, ...] = ()
+    fence: FencePlan = field(default_factory=FencePlan)
+    rally: tuple[tuple[float, float, float], ...] = ()
+    home: tuple[float, float, float] | None = None
+    flavour: Flavour = "ardupilot"
+    cruise_speed: float = 10.0
+    hover_speed: float = 5.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mission", tuple(self.mission))
+        if self.home is None and self.flavour == "ardupilot" and self.mission:
+            h = self.mission[0]
+            object.__setattr__(self, "home", (h.lat_deg, h.lon_deg, float(h.z)))
+
+    def fence_items(self) -> list[MissionItem]:
+        """The fence as ``MISSION_TYPE_FENCE`` items."""
+        return self.fence.to_items()
+
+    def rally_items(self) -> list[MissionItem]:
+        """The rally points as ``MISSION_TYPE_RALLY`` items."""
+        return [
+            MissionItem(
+                seq=seq,
+                command=Command.NAV_RALLY_POINT,
+                frame=Frame.GLOBAL_RELATIVE_ALT_INT,
+                current=int(seq == 0),
+                x=round(lat * 1e7),
+                y=round(lon * 1e7),
+                z=float(alt),
+                mission_type=MissionType.RALLY,
+            )
+            for seq, (lat, lon, alt) in enumerate(self.rally)
+        ]
+
+
+class _Reader:
+    """Typed access to the JSON tree that turns every surprise into a PlanError."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(
+        self, reason: str, index: int | None = None, result: MissionResult = MissionResult.INVALID
+    ) -> None:
+        raise PlanError(reason, source=self.source, index=index, result=result)
+
+    def get(
+        self,
+        obj: Any,
+        key: str,
+        kind: type | tuple[type, ...],
+        where: str,
+        index: int | None = None,
+    ) -> Any:
+        if not isinstance(obj, dict):
+            self.fail(f"{where} is not a JSON object", index)
+        if key not in obj:
+            self.fail(f"{where} has no '{key}'", index)
+        value = obj[key]
+        if kind is float:
+            kind = (int, float)
+        if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
+            self.fail(f"{where}.{key} has the wrong type ({type(value).__name__})", index)
+        return value
+
+    def number(
+        self, value: Any, what: str, index: int | None, *, allow_null: bool = False
+    ) -> float:
+        if value is None and allow_null:
+            return math.nan
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(f"{what} is not a number ({value!r})", index)
+        v = float(value)
+        if math.isnan(v) and not allow_null:
+            self.fail(f"{what} is NaN", index)
+        return v
+
+    def latlon(self, pair: Any, what: str, index: int | None, *, n: int = 2) -> tuple[float, ...]:
+        if not isinstance(pair, list) or len(pair) != n:
+            self.fail(f"{what} is not a list of {n} numbers", index)
+        values = tuple(self.number(v, what, index) for v in pair)
+        if not -90.0 <= values[0] <= 90.0:
+            self.fail(
+                f"{what}: latitude {values[0]} is outside [-90, 90]",
+                index,
+                MissionResult.INVALID_PARAM5_X,
+            )
+        if not -180.0 <= values[1] <= 180.0:
+            self.fail(
+                f"{what}: longitude {values[1]} is outside [-180, 180]",
+                index,
+                MissionResult.INVALID_PARAM6_Y,
+            )
+        return values
+
+
+def _mission_item(r: _Reader, raw: Any, seq: int, index: int) -> MissionItem:
+    kind = r.get(raw, "type", str, "mission item", index)
+    if kind != "SimpleItem":
+        r.fail(
+            f"item type '{kind}' is not supported (only SimpleItem)",
+            index,
+            MissionResult.UNSUPPORTED,
+        )
+    command = r.get(raw, "command", int, "mission item", index)
+    frame = r.get(raw, "frame", int, "mission item", index)
+    params = r.get(raw, "params", list, "mission item", index)
+    if len(params) != 7:
+        r.fail(f"params has {len(params)} values, 7 expected", index)
+    p = [r.number(v, f"param{k + 1}", index, allow_null=True) for k, v in enumerate(params)]
+    for k in (4, 5, 6):
+        if math.isnan(p[k]):
+            r.fail(
+                f"param{k + 1} ({('latitude', 'longitude', 'altitude')[k - 4]}) is NaN or null",
+                index,
+            )
+    if not (-90.0 <= p[4] <= 90.0):
+        r.fail(f"latitude {p[4]} is outside [-90, 90]", index, MissionResult.INVALID_PARAM5_X)
+    if not (-180.0 <= p[5] <= 180.0):
+        r.fail(f"longitude {p[5]} is outside [-180, 180]", index, MissionResult.INVALID_PARAM6_Y)
+    auto = raw.get("autoContinue", True)
+    item = MissionItem(
+        seq=seq,
+        command=command,
+        frame=frame,
+        current=int(seq == 0),
+        autocontinue=int(bool(auto)),
+        param1=p[0],
+        param2=p[1],
+        param3=p[2],
+        param4=p[3],
+        x=round(p[4] * 1e7),
+        y=round(p[5] * 1e7),
+        z=p[6],
+    )
+    check_item(item, source=r.source, index=index)
+    return item
+
+
+def plan_from_json(text: str, *, source: str = "<plan>") -> Plan:
+    """Parse and validate the text of a ``.plan`` file."""
+    r = _Reader(source)
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PlanError(
+            f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}", source=source
+        ) from None
+    if r.get(doc, "fileType", str, "the file") != "Plan":
+        r.fail("fileType is not 'Plan'")
+    mission = r.get(doc, "mission", dict, "the file")
+    firmware = mission.get("firmwareType", _FIRMWARE["ardupilot"])
+    flavour: Flavour = "px4" if firmware == _FIRMWARE["px4"] else "ardupilot"
+    home_raw = r.get(mission, "plannedHomePosition", list, "mission")
+    home = r.latlon(home_raw, "plannedHomePosition", None, n=3)
+    items: list[MissionItem] = []
+    if flavour == "ardupilot":
+        items.append(
+            MissionItem(
+                seq=0,
+                command=Command.NAV_WAYPOINT,
+                frame=Frame.GLOBAL,
+                current=1,
+                x=round(home[0] * 1e7),
+                y=round(home[1] * 1e7),
+                z=home[2],
+            )
+        )
+    for index, raw in enumerate(r.get(mission, "items", list, "mission")):
+        items.append(_mission_item(r, raw, len(items), index))
+    fence = _read_fence(r, doc.get("geoFence", {}))
+    rally_doc = doc.get("rallyPoints", {})
+    rally = tuple(
+        r.latlon(pt, f"rally point {k}", None, n=3)  # type: ignore[misc]
+        for k, pt in enumerate(r.get(rally_doc, "points", list, "rallyPoints") if rally_doc else [])
+    )
+    return Plan(
+        mission=tuple(items),
+        fence=fence,
+        rally=rally,  # type: ignore[arg-type]
+        home=home,  # type: ignore[arg-type]
+        flavour=flavour,
+        cruise_speed=float(mission.get("cruiseSpeed", 10.0)),
+        hover_speed=float(mission.get("hoverSpeed", 5.0)),
+    )
+
+
+def _read_fence(r: _Reader, geo: Any) -> FencePlan:
+    if not geo:
+        return FencePlan()
+    polygons = []
+    for k, raw in enumerate(r.get(geo, "polygons", list, "geoFence") if "polygons" in geo else []):
+        inclusion = r.get(raw, "inclusion", bool, f"geoFence polygon {k}")
+        vertices = r.get(raw, "polygon", list, f"geoFence polygon {k}")
+        pts = [
+            r.latlon(v, f"geoFence polygon {k} vertex {j}", None) for j, v in enumerate(vertices)
+        ]
+        try:
+            polygons.append(PolygonFence(tuple(pts), inclusion=inclusion))  # type: ignore[arg-type]
+        except PlanError as exc:
+            r.fail(f"geoFence polygon {k}: {exc.reason}", None, exc.result)
+    circles = []
+    for k, raw in enumerate(r.get(geo, "circles", list, "geoFence") if "circles" in geo else []):
+        inclusion = r.get(raw, "inclusion", bool, f"geoFence circle {k}")
+        circle = r.get(raw, "circle", dict, f"geoFence circle {k}")
+        center = r.latlon(
+            r.get(circle, "center", list, f"geoFence circle {k}"),
+            f"geoFence circle {k} center",
+            None,
+        )
+        radius = r.number(
+            r.get(circle, "radius", float, f"geoFence circle {k}"),
+            f"geoFence circle {k} radius",
+            None,
+        )
+        try:
+            circles.append(CircleFence(center, radius, inclusion=inclusion))  # type: ignore[arg-type]
+        except PlanError as exc:
+            r.fail(f"geoFence circle {k}: {exc.reason}", None, exc.result)
+    ret = geo.get("breachReturn")
+    return_point = r.latlon(ret, "breachReturn", None, n=3) if ret else None
+    return FencePlan(tuple(polygons), tuple(circles), return_point)  # type: ignore[arg-type]
+
+
+def _params(item: MissionItem) -> list[float | None]:
+    values = [
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+        item.lat_deg,
+        item.lon_deg,
+        float(item.z),
+    ]
+    return [None if math.isnan(v) else v for v in values]
+
+
+def plan_to_json(plan: Plan) -> str:
+    """The ``.plan`` text of a plan (QGroundControl's layout, 4-space indented)."""
+    home = plan.home
+    items = list(plan.mission)
+    if plan.flavour == "ardupilot" and items:
+        items = items[1:]
+    if home is None:
+        home = (items[0].lat_deg, items[0].lon_deg, 0.0) if items else (0.0, 0.0, 0.0)
+    doc = {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "wildfire-teaming",
+        "mission": {
+            "version": 2,
+            "firmwareType": _FIRMWARE[plan.flavour],
+            "vehicleType": _QUADROTOR,
+            "cruiseSpeed": plan.cruise_speed,
+            "hoverSpeed": plan.hover_speed,
+            "plannedHomePosition": list(home),
+            "items": [
+                {
+                    "type": "SimpleItem",
+                    "command": int(i.command),
+                    "frame": int(i.frame),
+                    "params": _params(i),
+                    "autoContinue": bool(i.autocontinue),
+                    "doJumpId": k + 1,
+                }
+                for k, i in enumerate(items)
+            ],
+        },
+        "geoFence": {
+            "version": 2,
+            "polygons": [
+                {"version": 1, "inclusion": p.inclusion, "polygon": [list(v) for v in p.vertices]}
+                for p in plan.fence.polygons
+            ],
+            "circles": [
+                {
+                    "version": 1,
+                    "inclusion": c.inclusion,
+                    "circle": {"center": list(c.center), "radius": c.radius_m},
+                }
+                for c in plan.fence.circles
+            ],
+            **({"breachReturn": list(plan.fence.return_point)} if plan.fence.return_point else {}),
+        },
+        "rallyPoints": {"version": 2, "points": [list(p) for p in plan.rally]},
+    }
+    return json.dumps(doc, indent=4, allow_nan=False) + "\n"
+
+
+def read_plan(path: str | Path) -> Plan:
+    """Read and validate a ``.plan`` file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlanError(f"cannot read: {exc}", source=str(path)) from None
+    return plan_from_json(text, source=str(path))
+
+
+def write_plan(path: str | Path, plan: Plan) -> None:
+    """Write a ``.plan`` file."""
+    Path(path).write_text(plan_to_json(plan), encoding="utf-8")

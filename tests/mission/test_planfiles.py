@@ -1,0 +1,133 @@
+"""QGC .plan and WPL 110 files: round trips and every deliberately broken file."""
+
+from pathlib import Path
+
+import pytest
+
+from mission import (
+    FencePlan,
+    IncidentFrame,
+    Plan,
+    PlanError,
+    airspace_mission,
+    aoa_exclusion,
+    operating_area,
+    read_plan,
+    read_wpl,
+    write_plan,
+    write_wpl,
+)
+from mission.fences import CircleFence
+from mission.items import MissionResult
+
+DATA = Path(__file__).parent / "data"
+INCIDENT = IncidentFrame(39.5, -121.6, 300.0)
+
+
+def make_plan(flavour="ardupilot"):
+    mission = airspace_mission(
+        INCIDENT, [(0, 0, 0), (5, 5, 3), (9, 9, 6)], flavour=flavour, takeoff_alt_m=20
+    )
+    fence = FencePlan(
+        (
+            aoa_exclusion(INCIDENT.local, (0, -100), (200, -100), 20.0, metres=True),
+            operating_area(INCIDENT),
+        ),
+        (CircleFence((39.4995, -121.5995), 12.5),),
+        (39.5, -121.6, 30.0),
+    )
+    return Plan(
+        tuple(mission),
+        fence,
+        ((39.5001, -121.6001, 40.0),),
+        home=(39.5, -121.6, 300.0),
+        flavour=flavour,
+    )
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_plan_file_round_trip(tmp_path, flavour):
+    plan = make_plan(flavour)
+    write_plan(tmp_path / "a.plan", plan)
+    assert read_plan(tmp_path / "a.plan") == plan
+
+
+def test_ardupilot_plan_file_keeps_home_out_of_the_items(tmp_path):
+    import json
+
+    write_plan(tmp_path / "a.plan", make_plan())
+    doc = json.loads((tmp_path / "a.plan").read_text())
+    assert doc["mission"]["plannedHomePosition"] == [39.5, -121.6, 300.0]
+    assert len(doc["mission"]["items"]) == 4
+    assert doc["mission"]["firmwareType"] == 3
+
+
+def test_rally_items_are_rally_type():
+    items = make_plan().rally_items()
+    assert items[0].mission_type == 2
+    assert items[0].current == 1
+
+
+def test_wpl_round_trip(tmp_path):
+    items = list(make_plan().mission)
+    write_wpl(tmp_path / "a.waypoints", items)
+    assert (tmp_path / "a.waypoints").read_text().startswith("QGC WPL 110\n")
+    assert read_wpl(tmp_path / "a.waypoints") == items
+
+
+def test_stored_good_files_read():
+    assert read_plan(DATA / "good.plan").mission
+    assert read_wpl(DATA / "good.waypoints")
+
+
+BROKEN = {
+    "nan_latitude.plan": ("item 1", "NaN"),
+    "null_latitude.plan": ("item 1", "latitude"),
+    "latitude_out_of_range.plan": ("item 1", "latitude 91.5 is outside"),
+    "longitude_out_of_range.plan": ("item 2", "longitude -200.0 is outside"),
+    "fence_two_vertices.plan": ("geoFence polygon 0", "at least 3 vertices"),
+    "fence_self_intersecting.plan": ("geoFence polygon 1", "intersects itself"),
+    "unsupported_command.plan": ("item 1", "command 31000 is not supported"),
+    "complex_item.plan": ("item 0", "ComplexItem"),
+    "unsupported_frame.plan": ("item 1", "frame 1"),
+    "six_params.plan": ("item 1", "7 expected"),
+    "no_home.plan": ("", "plannedHomePosition"),
+    "wrong_file_type.plan": ("", "fileType"),
+    "circle_negative_radius.plan": ("geoFence circle 0", "positive radius"),
+    "truncated.plan": ("", "not valid JSON"),
+    "not_json.plan": ("", "not valid JSON"),
+    "wpl_bad_header.waypoints": ("", "QGC WPL 110"),
+    "wpl_nan_latitude.waypoints": ("item 1", "latitude is not a finite number"),
+    "wpl_missing_field.waypoints": ("item 1", "11 fields"),
+    "wpl_bad_index.waypoints": ("item 1", "index 7"),
+    "wpl_unsupported_command.waypoints": ("item 1", "command 31000"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BROKEN))
+def test_broken_file_gives_plan_error_naming_file_item_and_problem(name):
+    where, what = BROKEN[name]
+    reader = read_wpl if name.endswith(".waypoints") else read_plan
+    with pytest.raises(PlanError) as info:
+        reader(DATA / name)
+    message = str(info.value)
+    assert message.startswith(str(DATA / name))
+    assert where in message
+    assert what in message
+    assert isinstance(info.value, ValueError)
+
+
+def test_every_broken_file_in_the_data_folder_is_tested():
+    on_disk = {p.name for p in DATA.iterdir() if not p.name.startswith("good.")}
+    assert on_disk == set(BROKEN)
+
+
+def test_missing_file_is_a_plan_error(tmp_path):
+    with pytest.raises(PlanError, match="cannot read"):
+        read_plan(tmp_path / "nope.plan")
+
+
+def test_unsupported_command_carries_the_mission_result_code():
+    with pytest.raises(PlanError) as info:
+        read_plan(DATA / "unsupported_command.plan")
+    assert info.value.result == MissionResult.UNSUPPORTED
