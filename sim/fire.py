@@ -21,7 +21,7 @@ import numpy as np
 
 from sim.kernels import OFFSETS
 
-__all__ = ["FireState", "Suppression", "step"]
+__all__ = ["FireState", "Suppression", "propagate", "step"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,3 +141,49 @@ def _step_kernel(burning, fuel, q, alpha, delta, has_delta, rng, out_b, out_f, o
                 if p > 0.0 and rng.random() < p:
                     out_b[b, i, j] = True
                     out_i[b, i, j] = True
+
+
+def propagate(
+    state: FireState,
+    q: np.ndarray,
+    alpha: int,
+    steps: int,
+    rng: np.random.Generator,
+    suppression: Suppression | None = None,
+) -> FireState:
+    """``steps`` minutes of :func:`step` in one compiled call, ``suppression`` in the first.
+
+    The same draws as calling :func:`step` ``steps`` times with one ``rng``; used by the
+    planners to roll out many small windows without a Python call per minute.
+    """
+    single = state.burning.ndim == 2
+    burning = state.burning[None] if single else state.burning
+    fuel = state.fuel[None] if single else state.fuel
+    ignited = state.ignited[None] if single else state.ignited
+    if q.shape != (8, *burning.shape[1:]):
+        raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
+    if suppression is None:
+        delta = np.ones((1, 1, 1))
+        beta = np.zeros((1, 1, 1), dtype=np.int16)
+    else:
+        delta = np.ascontiguousarray(np.broadcast_to(suppression.delta, burning.shape), np.float64)
+        beta = np.ascontiguousarray(np.broadcast_to(suppression.beta, burning.shape), np.int16)
+    out_b, out_f, out_i = _propagate_kernel(
+        burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, rng
+    )
+    if single:
+        return FireState(out_b[0], out_f[0], out_i[0])
+    return FireState(out_b, out_f, out_i)
+
+
+@numba.njit(cache=True, nogil=True)
+def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng):
+    b, f, ig = burning.copy(), fuel.copy(), ignited.copy()
+    for s in range(steps):
+        out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
+        first = has_delta and s == 0
+        _step_kernel(b, f, q, alpha, delta, first, rng, out_b, out_f, out_i)
+        if first:
+            out_f = np.maximum(out_f - beta, 0).astype(np.int16)
+        b, f, ig = out_b, out_f, out_i
+    return b, f, ig
