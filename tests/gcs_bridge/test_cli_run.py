@@ -1,0 +1,93 @@
+"""`wildfire-gcs run --no-mavlink --no-zenoh`: the files of shared/interfaces.md."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+
+from gcs_bridge.cli import main
+
+SUMMARY_FIELDS = {
+    "resources_destroyed",
+    "burning_cells",
+    "burned_cells",
+    "ring_radius_m",
+    "status",
+    "drops",
+    "early_dispatch_t_min",
+    "belief_accuracy",
+    "belief_accuracy_burning",
+    "min_drone_separation_m",
+    "keepout_incursions",
+    "wall_time_s",
+    "case",
+    "spread",
+    "seed",
+    "surveillance",
+    "suppression",
+    "versions",
+}
+
+
+def test_run_writes_summary_timeline_maps_and_a_picture(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(
+        [
+            "run",
+            "--no-mavlink",
+            "--no-zenoh",
+            "--case",
+            "1",
+            "--spread",
+            "moderate",
+            "--surveillance",
+            "none",
+            "--suppression",
+            "none",
+            "--seed",
+            "3",
+            "--minutes",
+            "25",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    assert f"output: {out}" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary.keys() >= SUMMARY_FIELDS
+    assert summary["status"] in ("suppressed", "contained", "escaped")
+    assert summary["case"] == 1 and summary["seed"] == 3
+    with (out / "timeline.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["t_min"]) for r in rows] == list(range(25))
+    with np.load(out / "maps.npz") as maps:
+        for name in ("fire", "belief", "uncertainty", "fuel"):
+            assert maps[name].shape == (25, 100, 100)
+        assert maps["resources"].shape == (100, 100) and maps["elevation"].shape == (100, 100)
+    assert (out / "final_maps.png").stat().st_size > 10_000
+
+
+def test_the_same_run_twice_gives_the_same_timeline(tmp_path):
+    for name in ("a", "b"):
+        main(
+            [
+                "run",
+                "--no-mavlink",
+                "--no-zenoh",
+                "--case",
+                "3",
+                "--seed",
+                "11",
+                "--minutes",
+                "30",
+                "--out",
+                str(tmp_path / name),
+                "--no-progress",
+            ]
+        )
+    a = (tmp_path / "a" / "timeline.csv").read_text()
+    assert a == (tmp_path / "b" / "timeline.csv").read_text()

@@ -1,0 +1,130 @@
+"""The episode: the paper's timeline, the order of decisions and drops, and determinism."""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sim.drops import Drop
+from sim.episode import Decision, run_episode
+from sim.scenario import load_case, scenario_from_dict
+
+
+class Scripted:
+    """Drops a point drop at the origin before every drop; optionally dispatches."""
+
+    def __init__(self, scenario, dispatch_at=None, moves=None):
+        self.views = []
+        self.kind = scenario.suppression.drop_index("point")
+        self.dispatch_at = dispatch_at
+        self.moves = moves
+
+    def decide(self, view):
+        self.views.append(view)
+        drops = None
+        if view.drop_is_next_minute:
+            drops = tuple(Drop(50 + i, 50, self.kind) for i in range(2))
+        return Decision(
+            moves=self.moves(view) if self.moves and view.drones else None,
+            drops=drops,
+            dispatch=self.dispatch_at is not None and view.t >= self.dispatch_at,
+            info={"surveillance_action": "hover"},
+        )
+
+
+def test_drones_arrive_at_5_and_one_helicopter_drops_every_5_minutes_from_15(case1):
+    ctl = Scripted(case1)
+    records = []
+    run_episode(case1, 1, ctl, on_minute=records.append)
+    assert all(v.drones is None for v in ctl.views[:5])
+    assert ctl.views[5].drones == case1.airspace.drone_start
+    drop_minutes = [r.t for r in records if r.drops]
+    assert drop_minutes == list(range(15, records[-1].t + 1, 5))
+    assert all(len(r.drops) == 1 for r in records if r.drops)
+
+
+def test_the_drop_is_planned_the_minute_before_and_its_aoa_is_active_until_it_falls(case1):
+    ctl = Scripted(case1)
+    records = []
+    run_episode(case1, 2, ctl, minutes=22, on_minute=records.append)
+    by_t = {r.t: r for r in records}
+    assert ctl.views[14].drop_is_next_minute and not ctl.views[13].drop_is_next_minute
+    assert by_t[14].aoa and by_t[15].aoa and not by_t[16].aoa
+    assert by_t[15].drops and by_t[19].aoa and by_t[20].drops
+
+
+def test_a_dispatched_second_helicopter_joins_after_its_delay_and_both_drop(case1):
+    ctl = Scripted(case1, dispatch_at=20)
+    records = []
+    result = run_episode(case1, 3, ctl, minutes=45, on_minute=records.append)
+    on_station = 20 + case1.timeline.second_helicopter_delay_min
+    for r in records:
+        if r.drops:
+            assert len(r.drops) == (2 if r.t >= on_station else 1)
+    assert result.summary["early_dispatch_t_min"] == 20
+
+
+def test_drones_inside_the_keepout_of_an_active_aoa_are_counted(case1):
+    hover = 6 * 7 + 6  # both hover
+    # park drone 1 right on the point drop's AOA (it ends at the aim point (50, 50))
+    sc = scenario_from_dict({"airspace": {"drone_start": [[5, 4, 3], [0, 9, 3]]}}, "<t>")
+    ctl = Scripted(sc, moves=lambda view: hover)
+    result = run_episode(sc, 4, ctl, minutes=21)
+    assert result.summary["keepout_incursions"] >= 4  # minutes 14, 15, 19, 20 at least
+
+
+def test_an_invalid_joint_move_is_refused(case1):
+    north = 0
+    ctl = Scripted(case1, moves=lambda view: north * 7 + north)  # drones start on row 0
+    with pytest.raises(ValueError, match="invalid joint move"):
+        run_episode(case1, 0, ctl, minutes=10)
+
+
+def test_a_fire_that_reaches_the_edge_ends_the_episode_as_escaped():
+    sc = load_case(4, "ultrarapid")
+    result = run_episode(sc, 0)
+    assert result.summary["minutes"] < 120
+    assert result.summary["status"] == "escaped" and result.summary["reached_edge"]
+
+
+def test_a_fire_that_goes_out_ends_the_episode_as_suppressed():
+    sc = scenario_from_dict(
+        {
+            "spread": {"faint": {"p0": 1e-9, "wind_factor": 0.0, "containment_window": 3}},
+            "fire": {"spread": "faint"},
+        },
+        "<faint>",
+    )
+    result = run_episode(sc, 0)
+    assert result.summary["status"] == "suppressed"
+    assert result.summary["minutes"] <= 21  # ignition cells burn their 10-20 fuel and go out
+
+
+def test_under_perfect_information_the_belief_is_the_truth(case1):
+    records = []
+    run_episode(case1, 5, minutes=30, perfect_information=True, on_minute=records.append)
+    for r in records:
+        np.testing.assert_array_equal(r.belief.burning, r.truth.burning)
+        assert r.metrics["belief_accuracy"] == 1.0
+
+
+def _fingerprint(case: int, spread: str, seed: int) -> str:
+    sc = load_case(case, spread)
+    h = hashlib.sha256()
+    res = run_episode(sc, seed, on_minute=lambda r: h.update(r.truth.burning.tobytes()))
+    h.update(repr(sorted((k, v) for k, v in res.summary.items() if k != "wall_time_s")).encode())
+    return h.hexdigest()
+
+
+def test_the_same_seed_gives_the_same_episode_bit_for_bit_in_another_process():
+    here = _fingerprint(2, "rapid", 7)
+    code = "from tests.sim.test_episode import _fingerprint;print(_fingerprint(2, 'rapid', 7))"
+    there = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    ).stdout.strip()
+    assert here == there
+    assert _fingerprint(2, "rapid", 8) != here
