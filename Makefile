@@ -19,6 +19,8 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $@ $(STAMP)
 
+# The main job. For now the fire world runs in-process (the MAVLink/Zenoh loopback comes later).
+RUN_ARGS ?= --no-mavlink --no-zenoh --case 1 --spread moderate
 run: $(STAMP)
 	$(BIN)/wildfire-gcs run $(RUN_ARGS)
 

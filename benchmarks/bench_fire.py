@@ -1,0 +1,116 @@
+"""Fire world benchmarks: one fire step (1 map, and per map in a batch of 64), one episode.
+
+States are taken from a real Case 1 moderate episode at t = 30, 60, 90 and 120 min, so
+the step is timed on fires of realistic size; the figure is the median over those states
+and repeats. References measured in the same process: a straightforward numpy step
+(eight shifted neighbour products, a uniform draw for every cell) and the per-cell
+Python oracle of the tests (tests/sim/reference.py).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from benchmarks._common import Result, repeat
+from sim import fire
+from sim.episode import run_episode
+from sim.fire import FireState
+from sim.kernels import OFFSETS
+from sim.scenario import load_case
+from sim.world import World
+
+TIMES = (30, 60, 90, 120)
+
+
+def numpy_step(state: FireState, q: np.ndarray, alpha: int, rng: np.random.Generator) -> FireState:
+    """The straightforward vectorised step the compiled kernel is compared with."""
+    b = state.burning
+    rows, cols = b.shape[-2:]
+    prod = np.ones(b.shape)
+    padded = np.pad(b, [(0, 0)] * (b.ndim - 2) + [(1, 1), (1, 1)])
+    for d, (dr, dc) in enumerate(OFFSETS):
+        nb = padded[..., 1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+        prod *= np.where(nb, q[d], 1.0)
+    has_fuel = state.fuel > 0
+    p = np.where(b, 1.0, 1.0 - prod) * has_fuel
+    new_b = rng.random(b.shape) < p
+    fuel = np.where(b, np.maximum(state.fuel - alpha, 0), state.fuel).astype(np.int16)
+    return FireState(new_b, fuel, state.ignited | new_b)
+
+
+def _states() -> tuple[World, dict[int, FireState]]:
+    world = World.create(load_case(1, "moderate"), seed=0)
+    rng = np.random.default_rng(0)
+    s, out = world.ignition(), {}
+    for t in range(max(TIMES) + 1):
+        if t in TIMES:
+            out[t] = s
+        s = world.model.step(s, t, rng)
+    return world, out
+
+
+def _per_map_step(fn, states, batch: int, runs: int, inner: int) -> tuple[list[float], dict]:
+    samples, by_t = [], {}
+    for t, s in states.items():
+        x = s.batch(batch) if batch > 1 else s
+        fn(x)  # warm
+        per = [v * 1e6 / batch for v in repeat(lambda x=x: fn(x), runs, inner)]
+        samples += per
+        by_t[f"t{t}_us"] = statistics.median(per)
+        by_t[f"t{t}_burning_cells"] = int(s.burning.sum())
+    return samples, by_t
+
+
+def run(quick: bool = False) -> list[Result]:
+    world, states = _states()
+    q = world.model.q(60)
+    rng = np.random.default_rng(1)
+    runs, inner = (3, 50) if quick else (7, 400)
+
+    def ours(x):
+        return fire.step(x, q, 1, rng)
+
+    def reference(x):
+        return numpy_step(x, q, 1, rng)
+
+    results = []
+    for batch, name in ((1, "fire_step_b1"), (64, "fire_step_b64")):
+        inner_b = max(2, inner // batch * 4) if batch > 1 else inner
+        samples, extra = _per_map_step(ours, states, batch, runs, inner_b)
+        ref, ref_extra = _per_map_step(
+            reference, states, batch, max(3, runs // 2), max(2, inner_b // 8)
+        )
+        extra.update({f"numpy_{k}": v for k, v in ref_extra.items() if k.endswith("_us")})
+        if batch == 1:
+            extra["per_cell_oracle_us"] = _oracle_us(states[60], q)
+        results.append(
+            Result(name, "us", samples, goal=25.0, reference=statistics.median(ref), extra=extra)
+        )
+    results.append(_episode(quick))
+    return results
+
+
+def _oracle_us(state: FireState, q: np.ndarray) -> float:
+    from tests.sim.reference import reference_step
+
+    rng = np.random.default_rng(2)
+    start = time.perf_counter()
+    reference_step(state.burning, state.fuel, state.ignited, q, 1, rng)
+    return (time.perf_counter() - start) * 1e6
+
+
+def _episode(quick: bool) -> Result:
+    sc = load_case(1, "moderate")
+    run_episode(sc, 0, minutes=5)  # warm
+    seeds = range(3 if quick else 7)
+    samples = [run_episode(sc, s).summary["wall_time_s"] for s in seeds]
+    return Result(
+        "episode_no_policy",
+        "s",
+        samples,
+        goal=None,
+        extra={"scenario": "case1", "spread": "moderate", "minutes": 120},
+    )
