@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "buffer_segment",
+    "offset_polygon",
     "point_in_polygon",
     "polygon_area",
     "polygon_self_intersects",
@@ -158,3 +159,22 @@ def buffer_segment(
     angles = heading - math.pi / 2 + step * (np.arange(arc_vertices) + 0.5)
     offsets = radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
     return np.concatenate([b + offsets, a - offsets])
+
+
+def offset_polygon(polygon: ArrayLike, distance_m: float) -> FloatArray:
+    """The polygon with every edge moved ``distance_m`` outwards (inwards if negative).
+
+    Mitred vertex offsets: exact for convex polygons, an approximation at reflex corners.
+    The result keeps the input's vertex order.
+    """
+    poly = _as_polygon(polygon)
+    ccw = polygon_area(poly) > 0
+    p = poly if ccw else poly[::-1]
+    edges = np.roll(p, -1, axis=0) - p
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    n_prev, n_next = np.roll(normals, 1, axis=0), normals
+    miter = n_prev + n_next
+    denom = np.maximum(1.0 + np.einsum("ij,ij->i", n_prev, n_next), 1e-6)
+    out = p + distance_m * miter / denom[:, None]
+    return out if ccw else out[::-1]

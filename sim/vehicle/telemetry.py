@@ -1,0 +1,241 @@
+"""Telemetry: the messages the vehicle sends, built from its state, and their stream rates.
+
+Default rates (per clock second): HEARTBEAT, SYS_STATUS, GPS_RAW_INT, EXTENDED_SYS_STATE,
+MISSION_CURRENT and FENCE_STATUS 1 Hz; GLOBAL_POSITION_INT and ATTITUDE 10 Hz; VFR_HUD 4 Hz;
+HOME_POSITION every 5 s. ``MAV_CMD_SET_MESSAGE_INTERVAL`` changes them (0: default, -1: off);
+``MAV_CMD_REQUEST_MESSAGE`` sends any of these, and AUTOPILOT_VERSION, once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sim.vehicle.link import mavlink
+from sim.vehicle.modes import FlightMode, custom_mode
+
+if TYPE_CHECKING:
+    from sim.vehicle.autopilot import Autopilot
+
+__all__ = ["DEFAULT_INTERVALS", "Streams", "build", "capabilities"]
+
+M = mavlink
+DEFAULT_INTERVALS: dict[int, float] = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    M.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.1,
+    M.MAVLINK_MSG_ID_ATTITUDE: 0.1,
+    M.MAVLINK_MSG_ID_VFR_HUD: 0.25,
+    M.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
+}
+
+_SENSORS = (
+    M.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | M.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | M.MAV_SYS_STATUS_SENSOR_GPS
+    | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | M.MAV_SYS_STATUS_GEOFENCE
+    | M.MAV_SYS_STATUS_AHRS
+)
+
+
+def capabilities() -> int:
+    """AUTOPILOT_VERSION capabilities: what this vehicle implements."""
+    return (
+        M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+        | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+        | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    )
+
+
+class Streams:
+    """Per-message intervals and when each is next due."""
+
+    def __init__(self, now: float) -> None:
+        self.intervals = dict(DEFAULT_INTERVALS)
+        self.next_due = dict.fromkeys(self.intervals, now)
+
+    def set_interval(self, msg_id: int, interval_us: float, now: float) -> bool:
+        if msg_id not in BUILDERS:
+            return False
+        if interval_us < 0:
+            self.intervals.pop(msg_id, None)
+            return True
+        default = DEFAULT_INTERVALS.get(msg_id, 1.0)
+        self.intervals[msg_id] = default if interval_us == 0 else max(interval_us * 1e-6, 0.01)
+        self.next_due[msg_id] = now
+        return True
+
+    def interval_us(self, msg_id: int) -> int:
+        return int(self.intervals[msg_id] * 1e6) if msg_id in self.intervals else -1
+
+    def due(self, now: float) -> list[int]:
+        out = []
+        for msg_id, interval in self.intervals.items():
+            if now >= self.next_due.get(msg_id, now):
+                out.append(msg_id)
+                self.next_due[msg_id] = max(self.next_due.get(msg_id, now) + interval, now)
+        return out
+
+
+def _heartbeat(ap: Autopilot) -> M.MAVLink_message:
+    base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
+    if ap.mode in (FlightMode.GUIDED, FlightMode.AUTO, FlightMode.RTL, FlightMode.LOITER):
+        base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
+    if ap.mode == FlightMode.AUTO:
+        base |= M.MAV_MODE_FLAG_AUTO_ENABLED
+    if ap.armed:
+        base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+    autopilot = M.MAV_AUTOPILOT_PX4 if ap.config.flavour == "px4" else M.MAV_AUTOPILOT_ARDUPILOTMEGA
+    status = (
+        M.MAV_STATE_CRITICAL
+        if ap.failsafe
+        else (M.MAV_STATE_ACTIVE if ap.armed else M.MAV_STATE_STANDBY)
+    )
+    return M.MAVLink_heartbeat_message(
+        M.MAV_TYPE_QUADROTOR, autopilot, base, custom_mode(ap.config.flavour, ap.mode), status, 3
+    )
+
+
+def _sys_status(ap: Autopilot) -> M.MAVLink_message:
+    return M.MAVLink_sys_status_message(
+        _SENSORS, _SENSORS, _SENSORS, 100, 16800, 500, 90, 0, 0, 0, 0, 0, 0
+    )
+
+
+def _global_position(ap: Autopilot) -> M.MAVLink_message:
+    lat, lon, alt = ap.geodetic()
+    e, n, u = ap.state.vel
+    hdg = int(math.degrees(ap.yaw) * 100) % 36000
+    return M.MAVLink_global_position_int_message(
+        ap.time_boot_ms(),
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        round(ap.state.pos[2] * 1000),
+        round(n * 100),
+        round(e * 100),
+        round(-u * 100),
+        hdg,
+    )
+
+
+def _gps_raw(ap: Autopilot) -> M.MAVLink_message:
+    lat, lon, alt = ap.geodetic()
+    speed = float(np.linalg.norm(ap.state.vel[:2]))
+    return M.MAVLink_gps_raw_int_message(
+        int(ap.sim_time * 1e6),
+        3,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        80,
+        120,
+        round(speed * 100),
+        int(math.degrees(ap.yaw) * 100) % 36000,
+        14,
+    )
+
+
+def _attitude(ap: Autopilot) -> M.MAVLink_message:
+    return M.MAVLink_attitude_message(ap.time_boot_ms(), ap.roll, ap.pitch, ap.yaw, 0.0, 0.0, 0.0)
+
+
+def _vfr_hud(ap: Autopilot) -> M.MAVLink_message:
+    speed = float(np.linalg.norm(ap.state.vel[:2]))
+    _, _, alt = ap.geodetic()
+    hdg = int(math.degrees(ap.yaw)) % 360
+    return M.MAVLink_vfr_hud_message(
+        speed, speed, hdg, 50 if ap.armed else 0, alt, float(ap.state.vel[2])
+    )
+
+
+def _home(ap: Autopilot) -> M.MAVLink_message:
+    lat, lon, alt = ap.config.home
+    return M.MAVLink_home_position_message(
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        0.0,
+        0.0,
+        0.0,
+        [1.0, 0.0, 0.0, 0.0],
+        0.0,
+        0.0,
+        0.0,
+        int(ap.sim_time * 1e6),
+    )
+
+
+def _extended_sys_state(ap: Autopilot) -> M.MAVLink_message:
+    return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, ap.landed_state())
+
+
+def _mission_current(ap: Autopilot) -> M.MAVLink_message:
+    nav = ap.nav
+    mode = 1 if ap.mode == FlightMode.AUTO else 2
+    return M.MAVLink_mission_current_message(nav.current, nav.total, nav.state(ap.mode).value, mode)
+
+
+def _fence_status(ap: Autopilot) -> M.MAVLink_message:
+    f = ap.fence_status
+    mitigation = M.FENCE_MITIGATE_VEL_LIMIT if ap.fence_enforced() else M.FENCE_MITIGATE_NONE
+    return M.MAVLink_fence_status_message(
+        f.breach_status, f.breach_count, f.breach_type, f.breach_time_ms, mitigation
+    )
+
+
+def _autopilot_version(ap: Autopilot) -> M.MAVLink_message:
+    version = (
+        (4 << 24) | (5 << 16) | (0 << 8) | 255
+        if ap.config.flavour != "px4"
+        else (1 << 24) | (15 << 16) | 255
+    )
+    return M.MAVLink_autopilot_version_message(
+        capabilities(),
+        version,
+        0,
+        0,
+        0,
+        [0] * 8,
+        [0] * 8,
+        [0] * 8,
+        0x1209,
+        0x5741,
+        0x57494C44 + ap.config.sysid,
+        [0] * 18,
+    )
+
+
+BUILDERS: dict[int, Callable[[Autopilot], M.MAVLink_message]] = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
+    M.MAVLINK_MSG_ID_SYS_STATUS: _sys_status,
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: _gps_raw,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: _global_position,
+    M.MAVLINK_MSG_ID_ATTITUDE: _attitude,
+    M.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
+    M.MAVLINK_MSG_ID_HOME_POSITION: _home,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: _mission_current,
+    M.MAVLINK_MSG_ID_FENCE_STATUS: _fence_status,
+    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
+}
+
+
+def build(ap: Autopilot, msg_id: int) -> M.MAVLink_message | None:
+    """The message ``msg_id`` describing ``ap`` now, or None if the vehicle has no such message."""
+    builder = BUILDERS.get(msg_id)
+    return builder(ap) if builder is not None else None
