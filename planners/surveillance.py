@@ -1,0 +1,323 @@
+"""The surveillance planner: two drones' joint moves by UCT over the paper's reward R_U.
+
+A state is the drones' cells and what they have already observed along the searched path;
+an action is one of the 49 joint moves ``7 * m1 + m2`` (:mod:`sim.airspace`), pruned where a
+drone would leave the airspace or both would share a cell. The reward of arriving at depth d
+(minute t + d) is
+
+    R_U = R_o - P_u - P_m - P_i,   R_o = tau1 * sum over observed cells x of V_d(x)
+
+- ``P_u = tau2`` when the drones are within D_u (``airspace.separation_m``, 3-D) of each other;
+- ``P_m = tau3`` when either drone is within D_m (``airspace.keepout_m``) of a helicopter's
+  axis of advance, measured in 2-D at any altitude;
+- ``P_i = tau4 * (d1 + d2)``, d the horizontal distance (m) of each drone to the fire origin.
+
+V_d is the value map at depth d, computed once per decision and shared by every iteration
+(the drones do not change the fire):
+
+- ``uncertainty`` (the paper's model): U grown for d minutes with no observation, its growth
+  following the belief propagated with the internal fire model (a cell burning in most of
+  ``belief_samples`` samples counts as burning);
+- ``myopic`` (the paper's baseline, "cells whose observed state differs from the belief"):
+  in planning the truth is unknown, so V_d(x) is the internal model's probability that at
+  t + d the cell's state differs from what the belief, left unobserved, will hold (believed
+  fires burning down their believed fuel): the expected count of cells an observation
+  would change.
+
+The ranging function is used in expectation: a footprint cell is captured with the sensor's
+capture fraction, so a cell's expected contribution is V(x) times the chance at least one
+of this step's pictures captures it and none along the path before did. This removes the
+sampling noise the paper averaged out with iterations, makes the model deterministic (its
+tree caches transitions), and keeps a drone hovering from being paid twice for one view.
+
+The depth falls 3 -> 2 -> 1 when the time limit would leave fewer than ``min_visits``
+visits per root action: the iteration rate of the previous decisions predicts the
+iterations the time limit allows at each depth. With no time limit the depth stays put.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numba
+import numpy as np
+
+from planners.mcts import MCTS, MCTSConfig
+from sim.airspace import (
+    MOVES,
+    N_JOINT,
+    Position,
+    centre_on_fire_grid,
+    distance_m,
+    distance_to_aoa_m,
+    move,
+    split_joint,
+    valid_joint_actions,
+)
+from sim.belief import Belief, grow_uncertainty, update_belief
+from sim.observation import capture_fraction, footprint, sample_points
+from sim.scenario import Scenario
+from sim.world import FireModel
+
+__all__ = [
+    "REWARDS",
+    "SurveillanceConfig",
+    "SurveillanceModel",
+    "SurveillancePlanner",
+    "SurveillanceState",
+    "joint_label",
+    "value_maps",
+]
+
+REWARDS = ("uncertainty", "myopic")
+AOA = tuple[tuple[float, float], tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class SurveillanceConfig:
+    """Surveillance planner settings; the MCTS defaults are the paper's Table 1.
+
+    tau1 weighs R_o (expected uncertainty observed, ~10-200 per step near a growing fire);
+    tau2 = P_u and tau3 = P_m are flat penalties of the scale of a good step's R_o, P_m
+    larger than P_u as the paper requires (the helicopter's safety outranks the drones');
+    tau4 is per metre so that P_i, 2-20 for drones 20-200 m out, leads them toward a young
+    fire and is soon outweighed, as the paper intends.
+    """
+
+    reward: str = "uncertainty"
+    mcts: MCTSConfig = field(
+        default_factory=lambda: MCTSConfig(
+            iterations=1000, time_limit_s=30.0, depth=3, discount=0.95, exploration=100.0
+        )
+    )
+    tau1: float = 1.0
+    tau2: float = 50.0
+    tau3: float = 200.0
+    tau4: float = 0.05
+    belief_samples: int = 16
+    min_visits: int = 2
+
+    def __post_init__(self) -> None:
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
+        if not self.tau3 > self.tau2 >= 0:
+            raise ValueError(f"need tau3 (P_m) > tau2 (P_u) >= 0, got {self.tau3}, {self.tau2}")
+        if self.belief_samples < 1 or self.min_visits < 1:
+            raise ValueError("belief_samples and min_visits must be >= 1")
+
+
+@dataclass(frozen=True, slots=True)
+class SurveillanceState:
+    """Drone cells at ``depth`` steps below the root and the path's pictures (n, 5) so far."""
+
+    depth: int
+    drones: tuple[Position, Position]
+    seen: np.ndarray  # rows (r0, r1, c0, c1, capture fraction)
+
+
+def joint_label(action: int) -> str:
+    m1, m2 = split_joint(action)
+    return f"{MOVES[m1]},{MOVES[m2]}"
+
+
+def value_maps(
+    belief: Belief,
+    model: FireModel,
+    t: int,
+    depth: int,
+    reward: str,
+    samples: int,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """V_1..V_depth, (depth, H, W): the value of observing each cell at minute t + d."""
+    scenario = model.scenario
+    fire = belief.as_fire_state().batch(samples)
+    drift = belief
+    u = belief.uncertainty
+    nothing = np.zeros(scenario.shape, dtype=bool)
+    out = np.empty((depth, *scenario.shape))
+    for d in range(depth):
+        fire = model.step(fire, t + d, rng)
+        if reward == "uncertainty":
+            burning = fire.burning.mean(axis=0) > 0.5
+            u = grow_uncertainty(u, burning, nothing, scenario)
+            out[d] = u
+        else:
+            drift = update_belief(drift, belief.as_fire_state(), nothing, scenario)
+            out[d] = (fire.burning != drift.burning[None]).mean(axis=0)
+    return out
+
+
+class SurveillanceModel:
+    """The generative model of one decision: deterministic moves, expected rewards."""
+
+    deterministic = True
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: SurveillanceConfig,
+        values: np.ndarray,
+        aoas: Sequence[AOA] = (),
+        cache: dict[Any, np.ndarray] | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.values = values
+        self.aoas = tuple(aoas)
+        # valid actions and pictures depend only on cells: one cache may serve many decisions
+        self._cache = {} if cache is None else cache
+
+    def root(self, drones: tuple[Position, Position]) -> SurveillanceState:
+        return SurveillanceState(0, drones, np.zeros((0, 5)))
+
+    def actions(self, state: SurveillanceState) -> np.ndarray:
+        if state.depth >= len(self.values):
+            return np.zeros(0, dtype=np.int64)
+        key = state.drones
+        acts = self._cache.get(key)
+        if acts is None:
+            acts = np.array(valid_joint_actions(*key, self.scenario.airspace), dtype=np.int64)
+            self._cache[key] = acts
+        return acts
+
+    def step(
+        self, state: SurveillanceState, action: int, rng: np.random.Generator
+    ) -> tuple[SurveillanceState, float]:
+        m1, m2 = split_joint(action)
+        p1, p2 = state.drones
+        q1, q2 = move(p1, m1), move(p2, m2)
+        first, second = self.pictures(p1, q1), self.pictures(p2, q2)
+        value = self.values[state.depth]
+        # the second drone is paid only for what the first does not capture: exact, and
+        # each window sum stays on one drone's footprint
+        seen = np.concatenate([state.seen, first])
+        observed = _expected_capture(value, first, state.seen)
+        observed += _expected_capture(value, second, seen)
+        reward = self.config.tau1 * observed - self.penalties(q1, q2)
+        nxt = SurveillanceState(state.depth + 1, (q1, q2), np.concatenate([seen, second]))
+        return nxt, reward
+
+    def pictures(self, start: Position, end: Position) -> np.ndarray:
+        """(n, 5) footprints and capture fractions of a drone's move (cached)."""
+        key = ("pictures", start, end)
+        out = self._cache.get(key)
+        if out is None:
+            sc = self.scenario
+            rows = [
+                (*footprint(p, sc), capture_fraction(p[2], sc))
+                for p in sample_points(start, end, sc)
+            ]
+            out = np.array(rows, dtype=np.float64).reshape(-1, 5)
+            self._cache[key] = out
+        return out
+
+    def penalties(self, q1: Position, q2: Position) -> float:
+        """P_u + P_m + P_i of the drones at ``q1``, ``q2``."""
+        sc, cfg = self.scenario, self.config
+        spec = sc.airspace
+        p = cfg.tau2 if distance_m(q1, q2, spec.cell_m) <= spec.separation_m else 0.0
+        if any(distance_to_aoa_m(q, a, sc) <= spec.keepout_m for a in self.aoas for q in (q1, q2)):
+            p += cfg.tau3
+        origin = sc.fire_origin
+        for q in (q1, q2):
+            r, c = centre_on_fire_grid(q, sc)
+            p += cfg.tau4 * sc.cell_m * math.hypot(r - origin[0], c - origin[1])
+        return p
+
+
+@numba.njit(cache=True, nogil=True)
+def _expected_capture(value, now, seen):
+    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows."""
+    if now.shape[0] == 0:
+        return 0.0
+    r0, r1 = int(now[:, 0].min()), int(now[:, 1].max())
+    c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
+    if r1 <= r0 or c1 <= c0:
+        return 0.0
+    miss = np.ones((r1 - r0, c1 - c0))
+    _multiply_windows(miss, now, r0, r1, c0, c1)
+    fresh = np.ones((r1 - r0, c1 - c0))
+    _multiply_windows(fresh, seen, r0, r1, c0, c1)
+    total = 0.0
+    for i in range(r1 - r0):
+        for j in range(c1 - c0):
+            total += value[r0 + i, c0 + j] * (1.0 - miss[i, j]) * fresh[i, j]
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _multiply_windows(out, windows, r0, r1, c0, c1):
+    """out[x] *= 1 - f for each window (r0, r1, c0, c1, f) over the part inside the bbox."""
+    for k in range(windows.shape[0]):
+        a, b = max(int(windows[k, 0]), r0), min(int(windows[k, 1]), r1)
+        c, d = max(int(windows[k, 2]), c0), min(int(windows[k, 3]), c1)
+        keep = 1.0 - windows[k, 4]
+        for i in range(a, b):
+            for j in range(c, d):
+                out[i - r0, j - c0] *= keep
+
+
+class SurveillancePlanner:
+    """Plans the drones' next joint move each minute: ``plan(view, aoas) -> (action, info)``."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: SurveillanceConfig,
+        rng: np.random.Generator,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.rng = rng
+        self.clock = clock
+        self._seconds_per_step: float | None = None
+        self._cache: dict[Any, np.ndarray] = {}
+
+    def depth_for(self, n_actions: int) -> int:
+        """The deepest search whose predicted iterations leave min_visits per root action."""
+        cfg = self.config.mcts
+        if cfg.time_limit_s is None or self._seconds_per_step is None:
+            return cfg.depth
+        for depth in range(cfg.depth, 1, -1):
+            expected = min(cfg.iterations, cfg.time_limit_s / (self._seconds_per_step * depth))
+            if expected >= self.config.min_visits * n_actions:
+                return depth
+        return 1
+
+    def plan(
+        self,
+        belief: Belief,
+        drones: tuple[Position, Position],
+        model: FireModel,
+        t: int,
+        aoas: Sequence[AOA] = (),
+    ) -> tuple[int, dict[str, Any]]:
+        cfg = self.config
+        start = self.clock()
+        n_root = len(valid_joint_actions(*drones, self.scenario.airspace)) or N_JOINT
+        depth = self.depth_for(n_root)
+        values = value_maps(belief, model, t, depth, cfg.reward, cfg.belief_samples, self.rng)
+        problem = SurveillanceModel(self.scenario, cfg, values, aoas, self._cache)
+        mcts_cfg = _with_depth(cfg.mcts, depth, self.clock() - start)
+        search = MCTS(problem, mcts_cfg, self.rng, clock=self.clock)
+        action, info = search.search(problem.root(drones))
+        steps = max(1, info.iterations * depth)
+        self._seconds_per_step = info.time_s / steps
+        return action, {
+            "surveillance_action": joint_label(action),
+            "surveillance_iterations": info.iterations,
+            "surveillance_depth": depth,
+            "surveillance_time_s": round(self.clock() - start, 6),
+        }
+
+
+def _with_depth(cfg: MCTSConfig, depth: int, spent_s: float) -> MCTSConfig:
+    """The search config at ``depth``, its time limit less what preparing it took."""
+    limit = None if cfg.time_limit_s is None else max(cfg.time_limit_s - spent_s, 1e-3)
+    return MCTSConfig(cfg.iterations, limit, depth, cfg.discount, cfg.exploration)
