@@ -1,0 +1,141 @@
+"""``wildfire-gcs experiment``: reproduce the paper's experiments with confidence intervals.
+
+``wildfire-gcs experiment suppression|joint|surveillance|dispatch`` runs the experiment's
+episode grid (see :mod:`planners.experiments.spec`) into ``--out`` (results.csv,
+timelines.csv), resuming what is already there, then writes tables.md and the figures from
+everything in the folder. docs/experiments.md describes the experiments and the files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+from gcs_bridge.cli._common import CliError
+
+T = TypeVar("T")
+
+#: --quick: a preset that finishes in a few minutes on two cores (explicit flags win)
+QUICK = {"runs": 2, "minutes": 60, "iterations": 50}
+
+
+def _listed(parse: Callable[[str], T], what: str) -> Callable[[str], list[T]]:
+    def parser(text: str) -> list[T]:
+        items = [part.strip() for part in text.split(",") if part.strip()]
+        if not items:
+            raise argparse.ArgumentTypeError(f"{what}: expected a comma-separated list")
+        try:
+            return [parse(item) for item in items]
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{what}: {text!r} is not a list of {what}") from exc
+
+    return parser
+
+
+def register(subparsers: Any, name: str, help_text: str) -> None:
+    from planners.experiments.spec import EXPERIMENTS, METHODS
+
+    p = subparsers.add_parser(name, help=help_text, description=__doc__.splitlines()[0])
+    p.add_argument("experiment", choices=tuple(EXPERIMENTS), help="which of the paper's results")
+    p.add_argument("--runs", type=int, help="runs per (case, spread, method) (default 20)")
+    p.add_argument("--cases", type=_listed(int, "cases"), help="e.g. 1,2 (default: the paper's)")
+    p.add_argument("--spreads", type=_listed(str, "spreads"), help="e.g. moderate,rapid")
+    p.add_argument(
+        "--methods",
+        type=_listed(str, "methods"),
+        help=f"some of {','.join(METHODS)} (default: the paper's)",
+    )
+    p.add_argument("--iterations", type=int, help="planner iterations per decision")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        dest="time_limit",
+        help="planner seconds per decision (makes numbers machine-dependent)",
+    )
+    p.add_argument("--minutes", type=int, help="episode horizon in minutes (default 120)")
+    p.add_argument("--workers", type=int, help="processes on this machine (default: all cores)")
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS|auto|local",
+        help="run the episodes as Ray tasks (needs the [cluster] extra)",
+    )
+    preset = ", ".join(f"--{k} {v}" for k, v in QUICK.items())
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"a preset for a few minutes: {preset}, the first case only",
+    )
+    p.add_argument("--out", type=Path, help="output folder (default runs/experiment-<name>)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def _backend(args: argparse.Namespace) -> Any:
+    from planners.experiments.runner import Pool, Ray, RayMissing, Serial, default_workers
+
+    if args.ray is not None:
+        if args.workers is not None:
+            raise CliError("--workers and --ray exclude each other (Ray uses the cluster's CPUs)")
+        try:
+            return Ray(args.ray)
+        except RayMissing as exc:
+            raise CliError(str(exc)) from exc
+        except ConnectionError as exc:
+            raise CliError(f"--ray {args.ray}: cannot connect: {exc}") from exc
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        raise CliError(f"--workers: must be >= 1, got {workers}")
+    return Serial() if workers == 1 else Pool(workers)
+
+
+def run(args: argparse.Namespace) -> int:
+    from planners.experiments.episode import planners_available
+    from planners.experiments.report import write_report
+    from planners.experiments.runner import run_sweep
+    from planners.experiments.spec import EXPERIMENTS, Budget, GridError, build_grid
+    from planners.experiments.store import StoreError
+
+    exp = EXPERIMENTS[args.experiment]
+    quick = QUICK if args.quick else {}
+    runs = args.runs if args.runs is not None else quick.get("runs", 20)
+    cases = args.cases if args.cases is not None else (exp.cases[:1] if args.quick else None)
+    budget = Budget(
+        minutes=args.minutes if args.minutes is not None else quick.get("minutes"),
+        iterations=args.iterations if args.iterations is not None else quick.get("iterations"),
+        time_limit_s=args.time_limit,
+    )
+    try:
+        specs = build_grid(args.experiment, runs, cases, args.spreads, args.methods, budget)
+    except GridError as exc:
+        raise CliError(str(exc)) from exc
+    needs = sorted(
+        {
+            s.method
+            for s in specs
+            if (s.surveillance, s.suppression) != ("none", "none") or s.early_dispatch
+        }
+    )
+    if needs and not planners_available():
+        raise CliError(
+            f"methods {', '.join(needs)} need the planners (planners.make_controller),"
+            " which this build lacks; --methods none runs without them"
+        )
+    out = args.out or Path("runs") / f"experiment-{args.experiment}"
+    backend = _backend(args)
+    started = time.perf_counter()
+    try:
+        report = run_sweep(specs, out, backend, progress=not args.no_progress)
+    except StoreError as exc:
+        raise CliError(str(exc)) from exc
+    written = write_report(out, args.experiment)
+    print(
+        f"{args.experiment}: {report.ran} episodes run, {report.skipped} already done, "
+        f"{report.workers} workers, {report.wall_s:.1f} s "
+        f"({time.perf_counter() - started:.1f} s with the report)"
+    )
+    for path in written:
+        print(f"  {path}")
+    return 0

@@ -1,0 +1,25 @@
+"""Reproducing the paper's experiments: episode grids, sweeps, statistics, tables, figures.
+
+- :mod:`~planners.experiments.spec`: the experiments, the methods and the episode grid.
+- :mod:`~planners.experiments.episode`: the one episode function every backend runs.
+- :mod:`~planners.experiments.store`: results.csv and timelines.csv, resumable.
+- :mod:`~planners.experiments.runner`: serial, process-pool and Ray backends; the sweep.
+- :mod:`~planners.experiments.stats`: mean ± 95 % CI, Welch's t-test.
+- :mod:`~planners.experiments.report`, :mod:`~planners.experiments.tables`,
+  :mod:`~planners.experiments.figures`: tables.md and the PNG figures from the saved files.
+"""
+
+from planners.experiments.runner import Pool, Ray, Serial, run_sweep
+from planners.experiments.spec import EXPERIMENTS, METHODS, Budget, EpisodeSpec, build_grid
+
+__all__ = [
+    "EXPERIMENTS",
+    "METHODS",
+    "Budget",
+    "EpisodeSpec",
+    "Pool",
+    "Ray",
+    "Serial",
+    "build_grid",
+    "run_sweep",
+]

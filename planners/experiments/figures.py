@@ -1,0 +1,173 @@
+"""The experiments' PNG figures (matplotlib, Agg), all made from the saved files alone.
+
+- ``destruction-over-time.png``: resources destroyed over time, mean and 95 % CI band per
+  method; a row per case, a column per spread (the paper's Figs. 18 and 21).
+- ``final-destruction.png``: resources destroyed at the end, one box per method (Figs. 19, 22).
+- ``status.png``: % of runs fully suppressed / contained / escaped per method (Fig. 20).
+- ``surveillance-accuracy.png``: overall and burning-cell belief accuracy over time (Fig. 15).
+- ``dispatch-prediction.png``: the linear-regression prediction of the ring radius at the
+  horizon, made at each minute T from the ring radii sampled every ``d_T`` minutes up to T
+  (the paper's Algorithm 5), for no, one and two aircraft (Fig. 14).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from planners.experiments.report import SweepData
+from planners.experiments.spec import METHODS
+from planners.experiments.stats import mean_ci
+from sim.metrics import STATUSES
+
+__all__ = ["predict_ring_at", "predicted_ring_curve", "write_figures"]
+
+#: ring samples every d_T minutes, as Algorithm 5 records them (one drop cycle, k = 5)
+RING_EVERY_MIN = 5
+DISPATCH_LABELS = {"none": "no aircraft", "ldm": "one aircraft", "ldm-ed": "two aircraft"}
+STATUS_COLOURS = {"suppressed": "#2a9d8f", "contained": "#e9c46a", "escaped": "#e76f51"}
+
+
+def predict_ring_at(times: Sequence[float], radii: Sequence[float], horizon: float) -> float:
+    """Linear regression of ring radius on time, evaluated at ``horizon`` (needs 2 samples)."""
+    slope, intercept = np.polyfit(np.asarray(times, float), np.asarray(radii, float), 1)
+    return float(slope * horizon + intercept)
+
+
+def predicted_ring_curve(ring: np.ndarray, horizon: int, every: int = RING_EVERY_MIN) -> np.ndarray:
+    """(horizon + 1,) the prediction at each minute T from samples at 0, d_T, ... <= T."""
+    out = np.full(horizon + 1, np.nan)
+    for t in range(every, horizon + 1):
+        times = np.arange(0, t + 1, every)
+        out[t] = predict_ring_at(times, ring[times], horizon)
+    return out
+
+
+def _grid(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
+    fig = Figure(figsize=(4.2 * cols, 3.2 * rows), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(rows, cols, squeeze=False))
+    return fig, axes
+
+
+def _band(ax: Axes, curves: np.ndarray, label: str, scale: float = 1.0) -> None:
+    if len(curves) == 0:
+        return
+    mean, half = mean_ci(curves * scale, axis=0)
+    t = np.arange(curves.shape[1])
+    (line,) = ax.plot(t, mean, label=f"{label} (n={len(curves)})", linewidth=1.5)
+    if len(curves) >= 2:
+        ax.fill_between(t, mean - half, mean + half, color=line.get_color(), alpha=0.2, linewidth=0)
+
+
+def _label(method: str) -> str:
+    return METHODS[method].label
+
+
+def _over_time(
+    data: SweepData,
+    path: Path,
+    metrics: Sequence[tuple[str, str, float]],
+    curve: Callable[[np.ndarray], np.ndarray] | None = None,
+    label: Callable[[str], str] = _label,
+) -> Path:
+    """A row per (case, metric), a column per spread, a band per method."""
+    rows = [(c, m) for c in data.cases for m in metrics]
+    fig, axes = _grid(len(rows), len(data.spreads))
+    for i, (case, (metric, ylabel, scale)) in enumerate(rows):
+        for j, spread in enumerate(data.spreads):
+            ax = axes[i, j]
+            for method in data.methods:
+                curves = data.curves(case, spread, method, metric)
+                if curve is not None:
+                    curves = np.array([curve(c) for c in curves]).reshape(len(curves), -1)
+                _band(ax, curves, label(method), scale)
+            ax.set_title(f"Case {case}, {spread}")
+            ax.set_xlabel("t (min)")
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="x-small")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _boxes(data: SweepData, path: Path, metric: str, ylabel: str) -> Path:
+    fig, axes = _grid(len(data.cases), len(data.spreads))
+    for i, case in enumerate(data.cases):
+        for j, spread in enumerate(data.spreads):
+            ax = axes[i, j]
+            samples = [data.samples(case, spread, m, metric) for m in data.methods]
+            ax.boxplot(samples, tick_labels=data.methods)
+            ax.set_title(f"Case {case}, {spread}")
+            ax.set_ylabel(ylabel)
+            ax.tick_params(axis="x", labelrotation=30, labelsize="small")
+            ax.grid(alpha=0.3, axis="y")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _status(data: SweepData, path: Path) -> Path:
+    fig, axes = _grid(len(data.cases), len(data.spreads))
+    x = np.arange(len(data.methods))
+    for i, case in enumerate(data.cases):
+        for j, spread in enumerate(data.spreads):
+            ax = axes[i, j]
+            bottom = np.zeros(len(x))
+            for status in STATUSES:
+                share = np.array(
+                    [
+                        100.0 * [r["status"] for r in rows].count(status) / max(len(rows), 1)
+                        for rows in (data.select(case, spread, m) for m in data.methods)
+                    ]
+                )
+                ax.bar(x, share, bottom=bottom, label=status, color=STATUS_COLOURS[status])
+                bottom += share
+            ax.set_xticks(x, data.methods, rotation=30, fontsize="small")
+            ax.set_ylim(0, 100)
+            ax.set_ylabel("% of runs")
+            ax.set_title(f"Case {case}, {spread}")
+    axes[0, 0].legend(fontsize="x-small")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def write_figures(data: SweepData, folder: Path) -> list[Path]:
+    """The experiment's figures in ``folder``; returns their paths."""
+    folder = Path(folder)
+    destruction = [("resources_destroyed", "resources destroyed", 1.0)]
+    if data.experiment in ("suppression", "joint"):
+        return [
+            _over_time(data, folder / "destruction-over-time.png", destruction),
+            _boxes(
+                data,
+                folder / "final-destruction.png",
+                "resources_destroyed",
+                "resources destroyed at the end",
+            ),
+            _status(data, folder / "status.png"),
+        ]
+    if data.experiment == "surveillance":
+        accuracy = [
+            ("belief_accuracy", "overall accuracy (%)", 100.0),
+            ("belief_accuracy_burning", "burning-cell accuracy (%)", 100.0),
+        ]
+        return [_over_time(data, folder / "surveillance-accuracy.png", accuracy)]
+    horizon = data.horizon
+    ring = [("ring_radius_m", f"predicted ring at t = {horizon} (m)", 1.0)]
+    return [
+        _over_time(
+            data,
+            folder / "dispatch-prediction.png",
+            ring,
+            curve=lambda r: predicted_ring_curve(r, horizon),
+            label=lambda m: DISPATCH_LABELS.get(m, m),
+        ),
+        _status(data, folder / "status.png"),
+    ]

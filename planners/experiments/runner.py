@@ -1,0 +1,203 @@
+"""Running a sweep: serially, in a process pool or as Ray tasks, resumably, with a progress bar.
+
+Every backend maps the one episode function (:func:`planners.experiments.episode.run_spec`)
+over the pending episodes and yields outcomes as they finish, in any order; the main process
+alone writes them (:class:`~planners.experiments.store.SweepStore`), so a number depends on
+its spec only, never on the backend, the worker count or the order.
+
+- :class:`Serial`: in this process (``--workers 1``).
+- :class:`Pool`: ``concurrent.futures.ProcessPoolExecutor`` with a ``forkserver`` context
+  where available (``spawn`` elsewhere): no fork of a process holding threads or a Zenoh
+  session; numba kernels come from its on-disk cache in each worker.
+- :class:`Ray`: Ray tasks on a cluster (``ray.init(address=...)``) or, with ``"local"``, on a
+  fresh local instance. Ray is the optional extra ``[cluster]`` and is imported only here.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from planners.experiments.episode import EpisodeOutcome, run_spec
+from planners.experiments.spec import EpisodeSpec
+from planners.experiments.store import SweepStore
+
+__all__ = [
+    "Backend",
+    "Pool",
+    "Ray",
+    "RayMissing",
+    "Serial",
+    "SweepReport",
+    "default_workers",
+    "run_sweep",
+]
+
+EpisodeFn = Callable[[EpisodeSpec], EpisodeOutcome]
+Specs = Sequence[EpisodeSpec]
+
+
+class RayMissing(RuntimeError):
+    """``--ray`` was asked for and ray is not installed."""
+
+
+class Backend(Protocol):
+    """Maps the episode function over specs, yielding outcomes as they finish."""
+
+    workers: int
+
+    def map_unordered(self, fn: EpisodeFn, specs: Specs) -> Iterator[EpisodeOutcome]: ...
+
+
+def default_workers() -> int:
+    """All the cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class Serial:
+    """One episode after the other, in this process."""
+
+    workers = 1
+
+    def map_unordered(self, fn: EpisodeFn, specs: Specs) -> Iterator[EpisodeOutcome]:
+        for spec in specs:
+            yield fn(spec)
+
+
+def _pool_context() -> Any:
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+class Pool:
+    """A process pool of ``workers`` processes; at most ``2 * workers`` episodes in flight."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self.workers = workers
+
+    def map_unordered(self, fn: EpisodeFn, specs: Specs) -> Iterator[EpisodeOutcome]:
+        todo = iter(specs)
+        with ProcessPoolExecutor(self.workers, mp_context=_pool_context()) as pool:
+            running: set[Future[EpisodeOutcome]] = set()
+            try:
+                while True:
+                    while len(running) < 2 * self.workers:
+                        spec = next(todo, None)
+                        if spec is None:
+                            break
+                        running.add(pool.submit(fn, spec))
+                    if not running:
+                        return
+                    finished, running = wait(running, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        yield future.result()
+            finally:
+                for future in running:
+                    future.cancel()
+
+
+class Ray:
+    """Ray tasks, one per episode. ``address``: a cluster address, ``"auto"`` or ``"local"``.
+
+    An already initialised Ray (``ray.init`` by the caller) is used as it is.
+    """
+
+    def __init__(self, address: str = "auto", **init_kwargs: Any) -> None:
+        try:
+            import ray
+        except ImportError as exc:
+            raise RayMissing(
+                "--ray needs ray, which is not installed: "
+                "pip install 'wildfire-teaming[cluster]' (or 'ray[default]')"
+            ) from exc
+        self._ray = ray
+        if not ray.is_initialized():
+            kwargs = dict(init_kwargs)
+            if address != "local":
+                kwargs["address"] = address
+            ray.init(**kwargs, include_dashboard=False, log_to_driver=False)
+        self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+    def map_unordered(self, fn: EpisodeFn, specs: Specs) -> Iterator[EpisodeOutcome]:
+        ray = self._ray
+        task = ray.remote(num_cpus=1)(fn)
+        refs = [task.remote(spec) for spec in specs]
+        try:
+            while refs:
+                done, refs = ray.wait(refs, num_returns=1)
+                yield ray.get(done[0])
+        finally:
+            for ref in refs:
+                ray.cancel(ref)
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What a sweep did: episodes in the grid, already done before, run now, wall seconds."""
+
+    total: int
+    skipped: int
+    ran: int
+    wall_s: float
+    workers: int
+
+
+def run_sweep(
+    specs: Sequence[EpisodeSpec],
+    out: Path,
+    backend: Backend | None = None,
+    *,
+    progress: bool = True,
+    fn: EpisodeFn = run_spec,
+    console: Console | None = None,
+) -> SweepReport:
+    """Run the episodes of ``specs`` not yet in ``out``/results.csv, appending each at once."""
+    backend = backend or Serial()
+    started = time.perf_counter()
+    with SweepStore(Path(out)) as store:
+        store.check_compatible(specs)
+        pending = store.pending(specs)
+        columns = (
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("episodes"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+        )
+        bar = Progress(*columns, console=console or Console(stderr=True), disable=not progress)
+        with bar:
+            name = specs[0].experiment if specs else "sweep"
+            task = bar.add_task(f"{name} x{backend.workers}", total=len(pending))
+            for outcome in backend.map_unordered(fn, pending):
+                store.append(outcome)
+                bar.advance(task)
+    return SweepReport(
+        total=len(specs),
+        skipped=len(specs) - len(pending),
+        ran=len(pending),
+        wall_s=time.perf_counter() - started,
+        workers=backend.workers,
+    )

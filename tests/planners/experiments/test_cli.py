@@ -1,0 +1,94 @@
+from __future__ import annotations
+
+import builtins
+from pathlib import Path
+
+import pytest
+
+from gcs_bridge.cli import main
+from planners.experiments.episode import RESULT_FIELDS
+from planners.experiments.store import RESULTS, read_rows
+
+TINY = ["--methods", "none", "--runs", "2", "--minutes", "12", "--workers", "1", "--no-progress"]
+
+
+def test_experiment_writes_results_tables_and_figures(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "exp"
+    assert main(["experiment", "suppression", *TINY, "--spreads", "rapid", "--out", str(out)]) == 0
+    assert len(read_rows(out / RESULTS, RESULT_FIELDS)) == 2
+    for name in (
+        "tables.md",
+        "timelines.csv",
+        "destruction-over-time.png",
+        "status.png",
+        "final-destruction.png",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    assert "| 1 | No policy (drones hold, no drops) |" in (out / "tables.md").read_text()
+    assert "2 episodes run, 0 already done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("experiment", "figure"),
+    [("surveillance", "surveillance-accuracy.png"), ("dispatch", "dispatch-prediction.png")],
+)
+def test_over_time_figures_from_the_saved_files(
+    tmp_path: Path, experiment: str, figure: str
+) -> None:
+    out = tmp_path / experiment
+    args = ["experiment", experiment, *TINY, "--spreads", "moderate", "--out", str(out)]
+    assert main(args) == 0
+    assert (out / figure).stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--cases", "7"], "cases: unknown 7"),
+        (["--spreads", "fast"], "spreads: unknown fast"),
+        (["--methods", "mcts"], "methods: unknown mcts"),
+        (["--runs", "0"], "runs: must be >= 1"),
+        (["--minutes", "0"], "minutes: must be >= 1"),
+        (["--workers", "0"], "--workers: must be >= 1"),
+        (["--workers", "2", "--ray", "auto"], "exclude each other"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    tmp_path: Path, capsys, args: list[str], message: str
+) -> None:
+    base = ["experiment", "suppression", "--methods", "none", "--out", str(tmp_path / "x")]
+    assert main([*base, *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert err.count("\n") == 1
+
+
+def test_a_folder_with_another_horizon_is_refused(tmp_path: Path, capsys) -> None:
+    out = str(tmp_path / "exp")
+    assert main(["experiment", "suppression", *TINY, "--spreads", "rapid", "--out", out]) == 0
+    again = ["experiment", "suppression", *TINY, "--minutes", "13", "--out", out]
+    assert main(again) == 2
+    assert "use another --out" in capsys.readouterr().err
+
+
+def test_ray_not_installed_is_exit_2(tmp_path: Path, capsys, monkeypatch) -> None:
+    real_import = builtins.__import__
+
+    def no_ray(name: str, *args, **kwargs):
+        if name == "ray" or name.startswith("ray."):
+            raise ImportError("No module named 'ray'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_ray)
+    args = [
+        "experiment",
+        "suppression",
+        "--methods",
+        "none",
+        "--ray",
+        "auto",
+        "--out",
+        str(tmp_path / "x"),
+    ]
+    assert main(args) == 2
+    assert "pip install 'wildfire-teaming[cluster]'" in capsys.readouterr().err
