@@ -10,6 +10,7 @@ milliseconds, deterministically, with no sleeping.
 
 from __future__ import annotations
 
+import bisect
 import random
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,7 +50,7 @@ class MemoryLink(LinkBase):
     def __init__(self, network: MemoryNetwork, config: LinkConfig) -> None:
         super().__init__(mavlink.MAVLink(self), config)
         self._network = network
-        self.peer: MemoryLink | None = None
+        self.peers: list[MemoryLink] = []
         self.faults = Faults()
         self._inbox: list[tuple[float, int, bytes]] = []
         self._held: bytes | None = None
@@ -60,13 +61,12 @@ class MemoryLink(LinkBase):
     def write(self, frame: bytes) -> None:
         if self.closed:
             raise OSError("link closed")
-        if self.peer is not None:
-            self._network.transmit(self.peer, bytes(frame), self.faults)
+        for peer in self.peers:
+            self._network.transmit(peer, bytes(frame), self.faults)
 
     def deliver(self, at: float, data: bytes) -> None:
         """Queue ``data`` for arrival at clock time ``at`` (also how fuzzers inject bytes)."""
-        self._inbox.append((at, self._network.next_order(), data))
-        self._inbox.sort()
+        bisect.insort(self._inbox, (at, self._network.next_order(), data))
 
     def _deliverable(self) -> bool:
         return bool(self._ready) or (
@@ -108,6 +108,18 @@ class MemoryNetwork:
         self._actors: list[Callable[[], None]] = []
         self._order = 0
 
+    def link(self, config: LinkConfig, faults: Faults = PERFECT) -> MemoryLink:
+        """A new link whose outgoing datagrams suffer ``faults``; join it with :meth:`connect`."""
+        new = MemoryLink(self, config)
+        new.faults = faults
+        return new
+
+    @staticmethod
+    def connect(a: MemoryLink, b: MemoryLink) -> None:
+        """Join ``a`` and ``b``: each receives what the other sends (a link may have many)."""
+        a.peers.append(b)
+        b.peers.append(a)
+
     def pair(
         self,
         a: LinkConfig = GCS_CONFIG,
@@ -116,9 +128,8 @@ class MemoryNetwork:
         b_to_a: Faults = PERFECT,
     ) -> tuple[MemoryLink, MemoryLink]:
         """Two joined links: ``a`` (by default a ground station) and ``b`` (a vehicle)."""
-        left, right = MemoryLink(self, a), MemoryLink(self, b)
-        left.peer, right.peer = right, left
-        left.faults, right.faults = a_to_b, b_to_a
+        left, right = self.link(a, a_to_b), self.link(b, b_to_a)
+        self.connect(left, right)
         return left, right
 
     def add_actor(self, step: Callable[[], None]) -> None:

@@ -173,23 +173,24 @@ class GroundStation:
     def upload(
         self, sysid: int, items: Sequence[MissionItem], mission_type: MissionType
     ) -> TransferOutcome:
-        return self.run(Upload(items, mission_type, *self._ends(sysid), self.config.transfer))
+        return self.run(Upload(items, mission_type, *self.endpoints(sysid), self.config.transfer))
 
     def download(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(Download(mission_type, *self._ends(sysid), self.config.transfer))
+        return self.run(Download(mission_type, *self.endpoints(sysid), self.config.transfer))
 
     def clear(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(Clear(mission_type, *self._ends(sysid), self.config.transfer))
+        return self.run(Clear(mission_type, *self.endpoints(sysid), self.config.transfer))
 
     def command(
         self, sysid: int, command: int, params: Sequence[float] = (), frame: int | None = None
     ) -> CommandOutcome:
         """``COMMAND_LONG`` (or ``COMMAND_INT`` with ``frame``) with ACK and retry."""
         return self.run(
-            Command(command, params, *self._ends(sysid), self.config.command, frame=frame)
+            Command(command, params, *self.endpoints(sysid), self.config.command, frame=frame)
         )
 
-    def _ends(self, sysid: int) -> tuple[Address, Address, Callable[[Message], None], Clock]:
+    def endpoints(self, sysid: int) -> tuple[Address, Address, Callable[[Message], None], Clock]:
+        """``(target, own, send, clock)``: the first arguments of any operation's constructor."""
         return self.target(sysid), self.link.address, self.link.send, self.clock
 
     def close(self) -> None:

@@ -14,6 +14,8 @@ thread over a real link with :meth:`MockAutopilot.start_thread`.
 from __future__ import annotations
 
 import contextlib
+import random
+import struct
 import threading
 from dataclasses import dataclass, field
 
@@ -22,7 +24,7 @@ from gcs_bridge.mavlink.clock import Clock
 from gcs_bridge.mavlink.link import Link
 from mission.items import MissionItem, MissionType
 
-__all__ = ["MockAutopilot", "MockConfig"]
+__all__ = ["MockAutopilot", "MockConfig", "random_frames"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,7 @@ class MockConfig:
     ``(seq, code)``, answer that item with that error ACK. ``max_items``: capacity of each
     store (``NO_SPACE`` beyond). ``silent``: answer nothing at all. ``deprecated_requests``:
     request items with ``MISSION_REQUEST`` instead of ``MISSION_REQUEST_INT``.
+    ``withhold_accept``: store uploads but never ACK them (as if every ACK were lost).
     ``command_results``: command id -> the ``MAV_RESULT`` ACKs to send, in order (default:
     one ``ACCEPTED``). ``heartbeat_period_s``: 1 s. ``home``: lat, lon (1e-7 deg), alt (m).
     """
@@ -50,6 +53,7 @@ class MockConfig:
     max_items: int = 1000
     silent: bool = False
     deprecated_requests: bool = False
+    withhold_accept: bool = False
     command_results: dict[int, tuple[int, ...]] = field(default_factory=dict)
     heartbeat_period_s: float = 1.0
     home: tuple[int, int, float] = (-353632620, 1491652370, 584.0)
@@ -161,13 +165,12 @@ class MockAutopilot:
         if rx is None:
             plan = self.plans[mission_type]
             if plan and msg.seq == len(plan) - 1:  # our ACK was lost: say it again
-                self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+                self._accept_upload(peer, mission_type)
             return
-        if msg.seq != len(rx.items):
+        if msg.seq != len(rx.items):  # like ArduPilot: NACK, re-request only on the timer
             if self.config.invalid_sequence_nack:
                 self.nacks_sent += 1
                 self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
-            self._request(rx, mission_type)
             return
         if self.config.reject_item is not None and self.config.reject_item[0] == msg.seq:
             del self._rx[mission_type]
@@ -181,7 +184,11 @@ class MockAutopilot:
         self.plans[mission_type] = rx.items
         del self._rx[mission_type]
         self.completed_uploads += 1
-        self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        self._accept_upload(peer, mission_type)
+
+    def _accept_upload(self, peer: Address, mission_type: MissionType) -> None:
+        if not self.config.withhold_accept:
+            self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, mission_type)
 
     def _on_request_list(self, msg: Message, peer: Address) -> None:
         count = len(self.plans[MissionType(msg.mission_type)])
@@ -237,6 +244,36 @@ class MockAutopilot:
         self._send(mavlink.MAVLink_global_position_int_message(
             int(self.clock.now() * 1000) & 0xFFFFFFFF, lat, lon, int(alt * 1000), 0, 0, 0, 0, 0
         ))  # fmt: skip
+
+
+def random_frames(rng: random.Random, n: int, systems: tuple[int, ...] = (1,)) -> list[bytes]:
+    """``n`` hostile datagrams for fuzzing a MAVLink endpoint, in four kinds equally:
+    random bytes; MAVLink 2 frames of random payload with a valid CRC (any message id of the
+    dialect, so they decode into messages with arbitrary field values) from ``systems``;
+    the same with one byte flipped; and truncated frames."""
+    ids = sorted(mavlink.mavlink_map)
+    frames = []
+    for i in range(n):
+        kind = i % 4
+        if kind == 0:
+            frames.append(rng.randbytes(rng.randrange(1, 300)))
+            continue
+        msgid = rng.choice(ids)
+        payload = rng.randbytes(rng.randrange(1, 256))
+        header = struct.pack(
+            "<BBBBBBBHB", mavlink.PROTOCOL_MARKER_V2, len(payload), 0, 0, rng.randrange(256),
+            rng.choice(systems), rng.randrange(256), msgid & 0xFFFF, msgid >> 16,
+        )  # fmt: skip
+        crc = mavlink.x25crc(header[1:] + payload)
+        crc.accumulate(struct.pack("B", mavlink.mavlink_map[msgid].crc_extra))
+        frame = header + payload + struct.pack("<H", crc.crc)
+        if kind == 2:
+            at = rng.randrange(len(frame))
+            frame = frame[:at] + bytes([frame[at] ^ 0xFF]) + frame[at + 1 :]
+        elif kind == 3:
+            frame = frame[: rng.randrange(1, len(frame))]
+        frames.append(frame)
+    return frames
 
 
 _HANDLERS = {

@@ -9,7 +9,8 @@ Tolerances, from what real autopilots do:
 - ArduPilot answers an out-of-sequence item with ``MISSION_ACK(INVALID_SEQUENCE)`` and then
   carries on requesting: an upload counts that NACK and keeps going (the timer still runs).
 - Requests may repeat, go back, or arrive out of range (a corrupted or stale frame): the
-  upload answers any in-range request and ignores the others.
+  upload answers any in-range request and ignores the others, and a request repeated
+  within a quarter of ``item_timeout_s`` (a network duplicate) is answered once.
 - An ``ACCEPTED`` ACK before the last item was requested is stale (a duplicate from an
   earlier transfer) and is ignored.
 """
@@ -230,6 +231,7 @@ class Upload(_Transfer):
         self.items = tuple(items)
         self._highest = -1
         self._last = -1
+        self._last_sent_at = -1.0
 
     def _begin(self) -> None:
         problem = validate_items(self.items, self.mission_type)
@@ -262,11 +264,15 @@ class Upload(_Transfer):
         if self._step not in (Step.SEND_COUNT, Step.SEND_ITEMS) or not 0 <= seq < len(self.items):
             self.ignored += 1
             return
+        now = self._clock.now()
+        if seq == self._last and now - self._last_sent_at < self.config.item_timeout_s / 4:
+            self.ignored += 1  # a duplicated request: answering it twice floods slow links
+            return
         if seq > self._highest:
             self._highest = seq
             self._progress()
         self._step = Step.SEND_ITEMS
-        self._last = seq
+        self._last, self._last_sent_at = seq, now
         self._send_item(seq)
 
     def _on_ack(self, code: int) -> None:

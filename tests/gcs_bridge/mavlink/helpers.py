@@ -2,8 +2,17 @@
 
 from __future__ import annotations
 
-from gcs_bridge.mavlink import Address, FakeClock, Message
+from gcs_bridge.mavlink import (
+    Address,
+    FakeClock,
+    GroundStation,
+    Message,
+    StationConfig,
+    encode_item,
+)
 from gcs_bridge.mavlink._wire import mavlink
+from gcs_bridge.mavlink.memlink import Faults, MemoryNetwork
+from gcs_bridge.mavlink.testing import MockAutopilot, MockConfig
 from mission.items import Command, MissionItem, MissionType
 
 GCS = Address(255, 190)
@@ -84,8 +93,6 @@ def count(n: int, mission_type: int = 0) -> Message:
 
 
 def item_msg(item: MissionItem) -> Message:
-    from gcs_bridge.mavlink import encode_item
-
     return from_vehicle(encode_item(item, GCS))
 
 
@@ -99,5 +106,25 @@ __all__ = [
     "from_vehicle",
     "item_msg",
     "request",
+    "simulated",
     "waypoints",
 ]
+
+
+def simulated(
+    mock_config: MockConfig | None = None,
+    up: Faults | None = None,
+    down: Faults | None = None,
+    station_config: StationConfig | None = None,
+    seed: int = 0,
+) -> tuple[GroundStation, MockAutopilot, MemoryNetwork]:
+    """A ground station and a mock autopilot joined in memory: (station, mock, network).
+
+    ``up``: faults from the ground station to the vehicle, ``down``: the other way.
+    """
+    network = MemoryNetwork(seed=seed)
+    gcs_link, vehicle_link = network.pair(a_to_b=up or Faults(), b_to_a=down or Faults())
+    mock = MockAutopilot(vehicle_link, network.clock, mock_config or MockConfig())
+    network.add_actor(mock.step)
+    station = GroundStation(gcs_link, network.clock, station_config or StationConfig())
+    return station, mock, network

@@ -154,12 +154,13 @@ def test_upload_progress_resets_the_retry_count():
 
 
 def test_upload_tolerates_ardupilot_invalid_sequence_nack():
-    upload, sender, _ = make_upload(waypoints(4))
+    upload, sender, clock = make_upload(waypoints(4))
     upload.start()
     upload.handle(request(0))
     upload.handle(request(1))
     upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
     assert not upload.done
+    clock.advance(1.0)  # ArduPilot re-requests after about a second
     upload.handle(request(1))
     upload.handle(request(2))
     upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
@@ -220,12 +221,26 @@ def test_upload_ignores_stale_accepted_ack_before_last_item():
 
 def test_upload_answers_repeated_and_earlier_requests_and_ignores_out_of_range():
     items = waypoints(3)
-    upload, sender, _ = make_upload(items)
+    upload, sender, clock = make_upload(items)
     upload.start()
     for seq in (0, 0, 1, 0, 7, 1, 2):
+        clock.advance(CONFIG.item_timeout_s / 2)
         upload.handle(request(seq))
     assert [m.seq for m in sender.sent[1:]] == [0, 0, 1, 0, 1, 2]
     assert upload.ignored == 1
+
+
+def test_upload_answers_a_duplicated_request_once():
+    upload, sender, clock = make_upload(waypoints(3))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(0))
+    clock.advance(0.01)
+    upload.handle(request(0))
+    assert [m.seq for m in sender.sent[1:]] == [0]
+    clock.advance(CONFIG.item_timeout_s)
+    upload.handle(request(0))
+    assert [m.seq for m in sender.sent[1:]] == [0, 0]
 
 
 def test_upload_answers_deprecated_mission_request_with_item_int():
