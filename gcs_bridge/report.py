@@ -83,3 +83,30 @@ def final_maps_png(path: Path, scenario: Scenario, record: MinuteRecord, title: 
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def timeline_png(path: Path, rows: list[dict], title: str) -> Path:
+    """Resources destroyed, burning cells, ring radius and belief accuracy over time."""
+    t = [r["t_min"] for r in rows]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.6), constrained_layout=True)
+    series = [
+        ("resources destroyed", "resources_destroyed", None),
+        ("burning cells", "burning_cells", None),
+        ("ring radius (m)", "ring_radius_m", None),
+        ("belief accuracy", "belief_accuracy", "belief_accuracy_burning"),
+    ]
+    drops = [r["t_min"] for r in rows if r.get("drops")]
+    for ax, (name, key, key2) in zip(axes, series, strict=True):
+        ax.plot(t, [r[key] for r in rows], label="all cells" if key2 else None)
+        if key2:
+            ax.plot(t, [r[key2] for r in rows], label="burning cells (IoU)")
+            ax.set_ylim(0, 1.05)
+            ax.legend(loc="lower left", fontsize=8)
+        for d in drops:
+            ax.axvline(d, color="tab:blue", alpha=0.15, lw=1)
+        ax.set_title(name)
+        ax.set_xlabel("t (min)")
+    fig.suptitle(f"{title}  (blue lines: drops)")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

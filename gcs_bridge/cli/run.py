@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--out {out}: cannot create the folder ({exc.strerror})") from exc
     from gcs_bridge.output import RunWriter
     from gcs_bridge.progress import minute_progress
-    from gcs_bridge.report import final_maps_png
+    from gcs_bridge.report import final_maps_png, timeline_png
     from sim.episode import run_episode
 
     writer = RunWriter(out, scenario, _settings(args, scenario, minutes))
@@ -191,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
             f"t = {writer.last.t + 1} min - {result.summary['status']}"
         )
         final_maps_png(out / "final_maps.png", scenario, writer.last, title)
+        timeline_png(out / "timeline.png", result.timeline, title)
     s = result.summary
     print(
         f"{s['status']}: {s['resources_destroyed']:.0f} resources destroyed, "

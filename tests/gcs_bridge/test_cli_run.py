@@ -69,6 +69,7 @@ def test_run_writes_summary_timeline_maps_and_a_picture(tmp_path, capsys):
             assert maps[name].shape == (25, 100, 100)
         assert maps["resources"].shape == (100, 100) and maps["elevation"].shape == (100, 100)
     assert (out / "final_maps.png").stat().st_size > 10_000
+    assert (out / "timeline.png").stat().st_size > 10_000
 
 
 def test_the_same_run_twice_gives_the_same_timeline(tmp_path):
