@@ -8,6 +8,7 @@ connection string (UDP, TCP, serial), and ``memlink.MemoryLink`` for tests.
 
 from __future__ import annotations
 
+import socket
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,15 @@ from gcs_bridge.mavlink._wire import Address, Message, mavlink, mavutil
 from gcs_bridge.mavlink.signing import SigningConfig, apply_signing
 from gcs_bridge.mavlink.tlog import TlogWriter
 
-__all__ = ["Link", "LinkBase", "LinkConfig", "LinkStats", "MavlinkLink", "open_link"]
+__all__ = [
+    "Link",
+    "LinkBase",
+    "LinkConfig",
+    "LinkStats",
+    "MavlinkLink",
+    "check_url",
+    "open_link",
+]
 
 #: what a malformed frame can raise from pymavlink's decoder despite robust parsing
 DECODE_ERRORS = (mavlink.MAVError, struct.error, ValueError, IndexError, TypeError, KeyError)
@@ -141,13 +150,40 @@ class MavlinkLink(LinkBase):
         self.conn.close()
 
 
+_NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
+
+
+def check_url(url: str) -> None:
+    """``ValueError`` unless a network connection string has a resolvable host and a port.
+
+    (pymavlink would otherwise fail later and leak its half-made socket.)
+    """
+    prefix = next((p for p in _NETWORK_PREFIXES if url.startswith(p)), None)
+    if prefix is None:
+        return
+    host, _, port = url[len(prefix) :].rpartition(":")
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"expected {prefix}HOST:PORT with a port 1..65535")
+    try:
+        socket.getaddrinfo(host or "0.0.0.0", int(port))
+    except OSError as exc:
+        raise ValueError(f"unknown host {host!r} ({exc.strerror})") from None
+
+
 def open_link(url: str, config: LinkConfig = LinkConfig()) -> MavlinkLink:
-    """Open a pymavlink connection string as a :class:`MavlinkLink` speaking MAVLink 2."""
-    conn = mavutil.mavlink_connection(
-        url,
-        source_system=config.source_system,
-        source_component=config.source_component,
-        dialect="ardupilotmega",
-        autoreconnect=True,
-    )
+    """Open a pymavlink connection string as a :class:`MavlinkLink` speaking MAVLink 2.
+
+    ``ValueError`` for a malformed network string, ``OSError`` when it cannot be opened.
+    """
+    check_url(url)
+    try:
+        conn = mavutil.mavlink_connection(
+            url,
+            source_system=config.source_system,
+            source_component=config.source_component,
+            dialect="ardupilotmega",
+            autoreconnect=True,
+        )
+    except ImportError as exc:  # serial ports need pyserial, which pymavlink leaves optional
+        raise OSError(f"this connection needs the {exc.name!r} module") from None
     return MavlinkLink(conn, config)
