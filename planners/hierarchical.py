@@ -1,0 +1,93 @@
+"""The hierarchical planner (the paper's Algorithm 1) as a :class:`sim.episode.Controller`.
+
+Every minute the surveillance planner moves the drones (k - 1 surveillance iterations per
+drop cycle). One minute before a drop (``View.drop_is_next_minute``) the suppression planner
+plans on that minute's belief B_{k-1}, one drop per helicopter on station at the drop
+minute; the surveillance plan of that same minute is then made knowing the drops and so
+their axes of advance (and keeps knowing them until the drop). Then the runner surveys and
+suppresses. Either planner may be absent: surveillance only, suppression only (with perfect
+information the belief is the truth), or joint. Early dispatch, when present, is asked first.
+
+Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas)
+-> (joint action, info)``, a suppression planner ``plan(view, n_drops) -> (drops, info)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+from sim.airspace import Position
+from sim.belief import Belief
+from sim.drops import Drop, axis_of_advance
+from sim.episode import Decision, View
+from sim.world import FireModel
+
+__all__ = ["DispatchPlanner", "HierarchicalPlanner", "SuppressionPlanning", "SurveillancePlanning"]
+
+AOA = tuple[tuple[float, float], tuple[float, float]]
+
+
+class SurveillancePlanning(Protocol):
+    def plan(
+        self,
+        belief: Belief,
+        drones: tuple[Position, Position],
+        model: FireModel,
+        t: int,
+        aoas: Sequence[AOA] = (),
+    ) -> tuple[int, dict[str, Any]]: ...
+
+
+class SuppressionPlanning(Protocol):
+    def plan(self, view: View, n_drops: int) -> tuple[tuple[Drop, ...], dict[str, Any]]: ...
+
+
+class DispatchPlanner(Protocol):
+    def decide(self, view: View) -> tuple[bool, dict[str, Any]]: ...
+
+
+class HierarchicalPlanner:
+    """Algorithm 1: ``decide(view) -> Decision`` with every planner's info merged flat."""
+
+    def __init__(
+        self,
+        surveillance: SurveillancePlanning | None = None,
+        suppression: SuppressionPlanning | None = None,
+        dispatch: DispatchPlanner | None = None,
+    ) -> None:
+        self.surveillance = surveillance
+        self.suppression = suppression
+        self.dispatch = dispatch
+        self.dispatch_t: int | None = None
+
+    def helicopters_at(self, view: View, t: int) -> int:
+        tl = view.scenario.timeline
+        n = int(t >= tl.helicopter_on_station_min)
+        if self.dispatch_t is not None and t >= self.dispatch_t + tl.second_helicopter_delay_min:
+            n += 1
+        return n
+
+    def decide(self, view: View) -> Decision:
+        info: dict[str, Any] = {}
+        dispatch = False
+        if self.dispatch is not None and self.dispatch_t is None:
+            dispatch, extra = self.dispatch.decide(view)
+            info.update(extra)
+            if dispatch:
+                self.dispatch_t = view.t
+        drops: tuple[Drop, ...] | None = None
+        if self.suppression is not None and view.drop_is_next_minute:
+            n = self.helicopters_at(view, view.t + 1)
+            if n:
+                drops, extra = self.suppression.plan(view, n)
+                info.update(extra)
+        planned = view.pending_drops if drops is None else drops
+        moves = None
+        if self.surveillance is not None and view.drones is not None:
+            aoas = [axis_of_advance(d, view.scenario) for d in planned]
+            moves, extra = self.surveillance.plan(
+                view.belief, view.drones, view.model, view.t, aoas
+            )
+            info.update(extra)
+        return Decision(moves=moves, drops=drops, dispatch=dispatch, info=info)

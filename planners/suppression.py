@@ -1,0 +1,331 @@
+"""The suppression planner: bucket drops by UCT over the internal fire model.
+
+One minute before a drop the planner searches over drops (:mod:`planners.asr` action ids)
+with depth = the number of successive drops considered (paper: 2). The internal model is
+the View's: today's wind and the elevation, the belief's fuel (the type means unless the
+information is perfect). Three reward models:
+
+- ``ldm``, localized destruction minimization (Algorithm 3): the drop's reward is
+  ``sum_L D(reference) - sum_L D(suppressed)``, D = R B the instantaneous destruction, over
+  a window L of half-width ``reach + window_scale * RO`` centred on the drop, after RO
+  minutes of fire. Only L plus a margin of RO cells (as far as fire can travel in RO
+  minutes) is propagated; the reference is the non-suppressed grid propagated RO minutes,
+  computed once per decision as an expectation over ``reference_samples`` runs.
+- ``gdm``, global destruction minimization (Algorithm 4): reward ``- sum D`` over the whole
+  grid after RO minutes of the suppressed fire; no reference grid.
+- ``immediate`` (the immediate-suppression baseline): the number of burning cells the drop
+  puts out now, partially suppressed cells counting when the sampled outcome puts them out.
+
+Partial suppression is sampled: a partially suppressed cell keeps burning (or ignites) with
+probability P_partial in the fire kernel. The fire at each drop of the path is one of
+``futures`` samples of the belief propagated to that drop minute, computed once per
+decision and drawn per iteration; earlier drops of the searched path are stamped on that
+sample (their cells put out and their fuel cut) rather than re-propagated, an
+approximation that keeps every step to one window. A second helicopter's drop is planned
+by a second search in which the first drop is dropped at the same minute.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planners.asr import ASRConfig, action_ids, admitted_cells, decode
+from planners.mcts import MCTS, MCTSConfig
+from sim import fire
+from sim.drops import Drop, drop_cells
+from sim.episode import View
+from sim.fire import FireState, Suppression
+from sim.scenario import Scenario
+from sim.world import FireModel
+
+__all__ = [
+    "REWARDS",
+    "SuppressionConfig",
+    "SuppressionModel",
+    "SuppressionPlanner",
+    "SuppressionState",
+    "drops_label",
+]
+
+REWARDS = ("ldm", "gdm", "immediate")
+Bounds = tuple[int, int, int, int]
+
+
+def _paper_mcts() -> MCTSConfig:
+    return MCTSConfig(iterations=1000, time_limit_s=120.0, depth=2, discount=0.95,
+                      exploration=100.0)
+
+
+@dataclass(frozen=True)
+class SuppressionConfig:
+    """Suppression planner settings; defaults from the paper's Table 2.
+
+    ``rollout_depth`` is RO (paper: 10); ``window_scale`` sets L's half-width to the drop's
+    reach plus window_scale * RO cells; ``futures`` and ``reference_samples`` set how many
+    internal-model runs stand for the future fire and for the LDM reference.
+    """
+
+    reward: str = "ldm"
+    mcts: MCTSConfig = field(default_factory=_paper_mcts)
+    asr: ASRConfig = field(default_factory=ASRConfig)
+    rollout_depth: int = 10
+    window_scale: float = 1.0
+    futures: int = 8
+    reference_samples: int = 4
+
+    def __post_init__(self) -> None:
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
+        if self.rollout_depth < 1 or self.futures < 1 or self.reference_samples < 1:
+            raise ValueError("rollout_depth, futures and reference_samples must be >= 1")
+
+
+@dataclass(frozen=True, slots=True)
+class SuppressionState:
+    """The drops chosen so far on the searched path and which sampled future it follows."""
+
+    future: int  # -1 at the root: drawn at the first step
+    drops: tuple[Drop, ...] = ()
+
+
+def drops_label(drops: tuple[Drop, ...], scenario: Scenario) -> str:
+    return ";".join(d.label(scenario) for d in drops)
+
+
+class SuppressionModel:
+    """The generative model of one suppression decision (built once, then searched)."""
+
+    deterministic = False
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        model: FireModel,
+        belief: FireState,
+        t: int,
+        lead: int,
+        config: SuppressionConfig,
+        rng: np.random.Generator,
+        companions: tuple[Drop, ...] = (),
+    ) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.companions = companions
+        self.q = model.q(t)
+        self.alpha = scenario.fire.alpha
+        depth = config.mcts.depth
+        k = scenario.timeline.drop_every_min
+        self.futures: list[FireState] = []
+        state = fire.propagate(belief.batch(config.futures), self.q, self.alpha, lead, rng)
+        for d in range(depth):
+            if d:
+                state = fire.propagate(state, self.q, self.alpha, k, rng)
+            self.futures.append(state)
+        self._reach = [int(np.abs(np.vstack([s.full, s.partial])).max())
+                       for s in scenario.suppression.drops]
+        self.reference = [self._reference(f, rng) for f in self.futures] \
+            if config.reward == "ldm" else []
+        self._actions = []
+        for d in range(depth):
+            burning = belief.burning if d == 0 else self.futures[d].burning.mean(0) > 0.5
+            cells = admitted_cells(burning, scenario, config.asr, rng)
+            self._actions.append(action_ids(cells, scenario))
+        self._q_crops: dict[Bounds, np.ndarray] = {}
+
+    def _reference(self, futures: FireState, rng: np.random.Generator) -> np.ndarray:
+        """Expected D after RO minutes unsuppressed from each future, (futures, H, W)."""
+        m = self.config.reference_samples
+        runs = FireState(*(np.repeat(a, m, axis=0) for a in
+                           (futures.burning, futures.fuel, futures.ignited)))
+        out = fire.propagate(runs, self.q, self.alpha, self.config.rollout_depth, rng)
+        d = self.scenario.resources * out.burning
+        return d.reshape(-1, m, *self.scenario.shape).mean(axis=1)
+
+    def root(self) -> SuppressionState:
+        return SuppressionState(-1)
+
+    @property
+    def n_actions(self) -> int:
+        return len(self._actions[0])
+
+    def actions(self, state: SuppressionState) -> np.ndarray:
+        d = len(state.drops)
+        return self._actions[d] if d < len(self._actions) else np.zeros(0, dtype=np.int64)
+
+    def step(
+        self, state: SuppressionState, action: int, rng: np.random.Generator
+    ) -> tuple[SuppressionState, float]:
+        j = state.future if state.future >= 0 else int(rng.integers(self.config.futures))
+        drop = decode(action, self.scenario)
+        reward = self.reward(j, state.drops, drop, rng)
+        return SuppressionState(j, (*state.drops, drop)), reward
+
+    def reward(
+        self, j: int, past: tuple[Drop, ...], drop: Drop, rng: np.random.Generator
+    ) -> float:
+        cfg, sc = self.config, self.scenario
+        d = len(past)
+        now = self.companions if d == 0 else ()
+        stamped = (*self.companions, *past) if d else ()
+        ro = cfg.rollout_depth
+        if cfg.reward == "gdm":
+            bounds: Bounds = (0, sc.rows, 0, sc.cols)
+            start = self._crop(self.futures[d][j], bounds, stamped)
+            after = self._roll(start, bounds, (*now, drop), rng)
+            return -float(np.sum(sc.resources * after.burning))
+        half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
+        inner = _window(drop, half, sc.shape)
+        if cfg.reward == "immediate":
+            start = self._crop(self.futures[d][j], inner, stamped)
+            return self._put_out(start, inner, drop, rng)
+        outer = _window(drop, half + ro, sc.shape)
+        start = self._crop(self.futures[d][j], outer, stamped)
+        r0, r1, c0, c1 = inner
+        o0, o2 = outer[0], outer[2]
+        local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
+        value = sc.resources[r0:r1, c0:c1]
+        others = (*stamped, *now)
+        if any(_touches(x, outer, sc) for x in others):
+            both = FireState(*(np.stack([a, a]) for a in
+                               (start.burning, start.fuel, start.ignited)))
+            out = self._roll(both, outer, (*now, drop), rng, reference_drops=now)
+            reference = float(np.sum(value * out.burning[0][local]))
+            suppressed = out.burning[1]
+        else:
+            reference = float(np.sum(self.reference[d][j, r0:r1, c0:c1]))
+            suppressed = self._roll(start, outer, (drop,), rng).burning
+        return reference - float(np.sum(value * suppressed[local]))
+
+    def _crop(self, state: FireState, bounds: Bounds, stamped: tuple[Drop, ...]) -> FireState:
+        """One sampled future in a window, earlier drops stamped on it."""
+        r0, r1, c0, c1 = bounds
+        burning = state.burning[r0:r1, c0:c1].copy()
+        fuel = state.fuel[r0:r1, c0:c1].copy()
+        ignited = state.ignited[r0:r1, c0:c1].copy()
+        spec = self.scenario.suppression
+        for drop in stamped:
+            full, partial = _local_cells(drop, bounds, self.scenario)
+            burning[full[:, 0], full[:, 1]] = False
+            fuel[full[:, 0], full[:, 1]] -= spec.gamma_full
+            fuel[partial[:, 0], partial[:, 1]] -= spec.gamma_partial
+        np.maximum(fuel, 0, out=fuel)
+        return FireState(burning, fuel, ignited)
+
+    def _roll(
+        self,
+        start: FireState,
+        bounds: Bounds,
+        drops: tuple[Drop, ...],
+        rng: np.random.Generator,
+        reference_drops: tuple[Drop, ...] | None = None,
+    ) -> FireState:
+        """RO minutes in the window; with ``reference_drops`` map 0 gets only those drops."""
+        delta, beta = self._suppression(bounds, drops)
+        if reference_drops is not None:
+            d0, b0 = self._suppression(bounds, reference_drops)
+            delta, beta = np.stack([d0, delta]), np.stack([b0, beta])
+        q = self._q_crops.get(bounds)
+        if q is None:
+            q = np.ascontiguousarray(self.q[:, bounds[0] : bounds[1], bounds[2] : bounds[3]])
+            self._q_crops[bounds] = q
+        return fire.propagate(start, q, self.alpha, self.config.rollout_depth, rng,
+                              Suppression(delta, beta))
+
+    def _suppression(
+        self, bounds: Bounds, drops: tuple[Drop, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """delta and beta of ``drops`` in a window (sim.drops.suppression_for, cropped)."""
+        spec = self.scenario.suppression
+        shape = (bounds[1] - bounds[0], bounds[3] - bounds[2])
+        delta = np.ones(shape)
+        beta = np.zeros(shape, dtype=np.int16)
+        for drop in drops:
+            full, partial = _local_cells(drop, bounds, self.scenario)
+            delta[full[:, 0], full[:, 1]] = 0.0
+            delta[partial[:, 0], partial[:, 1]] *= spec.p_partial
+            beta[full[:, 0], full[:, 1]] += spec.gamma_full
+            beta[partial[:, 0], partial[:, 1]] += spec.gamma_partial
+        return delta, beta
+
+    def _put_out(
+        self, start: FireState, bounds: Bounds, drop: Drop, rng: np.random.Generator
+    ) -> float:
+        full, partial = _local_cells(drop, bounds, self.scenario)
+        n_full = int(np.count_nonzero(start.burning[full[:, 0], full[:, 1]]))
+        n_part = int(np.count_nonzero(start.burning[partial[:, 0], partial[:, 1]]))
+        return float(n_full + rng.binomial(n_part, 1.0 - self.scenario.suppression.p_partial))
+
+
+def _window(drop: Drop, half: int, shape: tuple[int, int]) -> Bounds:
+    return (max(0, drop.row - half), min(shape[0], drop.row + half + 1),
+            max(0, drop.col - half), min(shape[1], drop.col + half + 1))
+
+
+def _local_cells(
+    drop: Drop, bounds: Bounds, scenario: Scenario
+) -> tuple[np.ndarray, np.ndarray]:
+    """A drop's (full, partial) cells in window coordinates, those outside it left out."""
+    r0, r1, c0, c1 = bounds
+    out = []
+    for cells in drop_cells(drop, scenario):
+        ok = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)
+        out.append(cells[ok] - (r0, c0))
+    return out[0], out[1]
+
+
+def _touches(drop: Drop, bounds: Bounds, scenario: Scenario) -> bool:
+    full, partial = _local_cells(drop, bounds, scenario)
+    return len(full) + len(partial) > 0
+
+
+class SuppressionPlanner:
+    """Plans the drops of the next drop minute: ``plan(view, n_drops) -> (drops, info)``."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: SuppressionConfig,
+        rng: np.random.Generator,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.rng = rng
+        self.clock = clock
+
+    def plan(self, view: View, n_drops: int) -> tuple[tuple[Drop, ...], dict[str, Any]]:
+        start = self.clock()
+        belief = view.belief.as_fire_state()
+        if not belief.burning.any() or n_drops < 1:
+            return (), {}
+        lead = max(0, (view.next_drop_t or view.t + 1) - view.t)
+        drops: tuple[Drop, ...] = ()
+        iterations, q = 0, math.nan
+        for _ in range(n_drops):
+            model = SuppressionModel(self.scenario, view.model, belief, view.t, lead,
+                                     self.config, self.rng, companions=drops)
+            search = MCTS(model, self._budget(start), self.rng, clock=self.clock)
+            action, info = search.search(model.root())
+            drops = (*drops, decode(action, self.scenario))
+            iterations += info.iterations
+            q = info.best_q
+        return drops, {
+            "suppression_action": drops_label(drops, self.scenario),
+            "suppression_iterations": iterations,
+            "suppression_actions": model.n_actions,
+            "suppression_q": round(q, 3),
+            "suppression_time_s": round(self.clock() - start, 6),
+        }
+
+    def _budget(self, start: float) -> MCTSConfig:
+        cfg = self.config.mcts
+        if cfg.time_limit_s is None:
+            return cfg
+        left = max(cfg.time_limit_s - (self.clock() - start), 1e-3)
+        return MCTSConfig(cfg.iterations, left, cfg.depth, cfg.discount, cfg.exploration)
