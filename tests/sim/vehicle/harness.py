@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 from sim.vehicle import (
     Autopilot,
     LinkConfig,
@@ -35,7 +37,7 @@ class Harness:
             for m in (self.gcs, self.parser):
                 m.signing.secret_key = gcs_key
                 m.signing.sign_outgoing = True
-                m.signing.timestamp = 1
+                m.signing.timestamp = int((time.time() - 1420070400) * 100_000)
         self.inbox: list[mavlink.MAVLink_message] = []
 
     def send(self, msg: mavlink.MAVLink_message) -> None:

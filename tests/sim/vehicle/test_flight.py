@@ -1,0 +1,247 @@
+"""Flight behaviour with an injected clock: kinematics limits, modes, fences, failsafe, signing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mission import (
+    FencePlan,
+    IncidentFrame,
+    MissionResult,
+    airspace_mission,
+    aoa_exclusion,
+    operating_area,
+    point_in_polygon,
+    polygon_to_local,
+)
+from sim.vehicle import FlightMode, LinkConfig, VehicleConfig
+from sim.vehicle.kinematics import Limits, State, step
+from sim.vehicle.link import mavlink as M
+from sim.vehicle.modes import custom_mode, mode_from_custom
+
+from .harness import Harness
+
+INCIDENT = IncidentFrame(39.5, -121.6, 300.0)
+HOME = (INCIDENT.lat, INCIDENT.lon, INCIDENT.alt)
+
+
+def fly(h: Harness, seconds: float, dt: float = 0.1, heartbeat: bool = True) -> None:
+    for _ in range(round(seconds / dt)):
+        if heartbeat:
+            h.heartbeat()
+        h.tick(dt)
+
+
+def test_kinematics_respect_speed_climb_and_acceleration_limits():
+    limits = Limits(speed=10.0, climb=2.5, descent=1.5, accel=2.5)
+    s = State(np.array([0.0, 0.0, 5.0]), np.zeros(3))
+    target = np.array([500.0, 0.0, 100.0])
+    prev = s
+    for _ in range(600):
+        s = step(s, target, limits, 0.1)
+        assert np.linalg.norm(s.vel[:2]) <= 10.0 + 1e-9
+        assert s.vel[2] <= 2.5 + 1e-9
+        assert np.linalg.norm(s.vel[:2] - prev.vel[:2]) <= 2.5 * 0.1 + 1e-9
+        prev = s
+    assert s.pos == pytest.approx(np.array([500.0, 0.0, 100.0]), abs=0.01)
+
+
+def test_kinematics_stop_at_the_target_and_take_off_vertically():
+    s = State(np.zeros(3), np.zeros(3))
+    target = np.array([30.0, 40.0, 20.0])
+    for _ in range(3):
+        s = step(s, target, Limits(), 0.1)
+    assert s.pos[:2] == pytest.approx([0.0, 0.0])
+    for _ in range(1000):
+        s = step(s, target, Limits(), 0.1)
+    assert s.pos == pytest.approx(target, abs=1e-6)
+
+
+def test_speedup_runs_the_flight_faster_than_the_clock():
+    h = Harness(VehicleConfig(home=HOME, speedup=10.0))
+    h.command(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert h.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 20.0) == 0
+    fly(h, 1.0)  # 10 simulated seconds at 2.5 m/s climb
+    assert 15.0 < h.ap.state.pos[2] < 25.0
+
+
+def test_modes_map_to_ardupilot_and_px4_custom_modes():
+    assert custom_mode("ardupilot", FlightMode.GUIDED) == 4
+    assert custom_mode("ardupilot", FlightMode.RTL) == 6
+    assert mode_from_custom("px4", custom_mode("px4", FlightMode.AUTO)) == FlightMode.AUTO
+    assert mode_from_custom("px4", 4, 5) == FlightMode.RTL
+    assert mode_from_custom("ardupilot", 99) is None
+
+
+def test_heartbeat_reports_type_autopilot_mode_and_armed_flag():
+    h = Harness(VehicleConfig(home=HOME, flavour="px4"))
+    h.tick(1.0)
+    hb = h.take("HEARTBEAT")[-1]
+    assert hb.type == M.MAV_TYPE_QUADROTOR
+    assert hb.autopilot == M.MAV_AUTOPILOT_PX4
+    assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.tick(1.0)
+    assert h.take("HEARTBEAT")[-1].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_request_message_acks_then_sends_autopilot_version():
+    h = Harness()
+    assert h.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == 0
+    (version,) = h.take("AUTOPILOT_VERSION")
+    assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert h.command(31999) == M.MAV_RESULT_UNSUPPORTED
+
+
+def test_set_message_interval_changes_the_stream_rate():
+    h = Harness()
+    h.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 500_000)
+    h.take()
+    h.tick(0.05, 40)
+    assert 3 <= len(h.take("GLOBAL_POSITION_INT")) <= 5
+
+
+def test_parameters_read_and_set():
+    h = Harness()
+    h.send(M.MAVLink_param_set_message(1, 1, b"FENCE_ALT_MAX", 80.0, M.MAV_PARAM_TYPE_REAL32))
+    h.tick()
+    (value,) = h.take("PARAM_VALUE")
+    assert value.param_id == "FENCE_ALT_MAX"
+    assert value.param_value == 80.0
+    assert h.ap.guard.max_alt == 80.0
+    h.send(M.MAVLink_param_request_list_message(1, 1))
+    h.tick()
+    assert len(h.take("PARAM_VALUE")) == len(h.ap.params)
+
+
+def flight_with(fence_items, cells, *, params=()):
+    h = Harness(VehicleConfig(home=HOME, speedup=1.0, params=params))
+    assert h.upload(fence_items, 1) == MissionResult.ACCEPTED
+    mission = airspace_mission(INCIDENT, cells, takeoff_alt_m=20.0)
+    assert h.upload(mission) == MissionResult.ACCEPTED
+    h.ap.track = []
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(M.MAV_CMD_MISSION_START)
+    return h, mission
+
+
+KEEPOUT = aoa_exclusion(INCIDENT.local, (80.0, -120.0), (120.0, -80.0), 15.0, metres=True)
+
+
+def local_track(h):
+    return polygon_to_local(INCIDENT.local, [(lat, lon) for lat, lon, _ in h.ap.track])
+
+
+def test_track_never_enters_an_exclusion_and_routes_around_it():
+    fence = FencePlan((KEEPOUT, operating_area(INCIDENT))).to_items()
+    h, _ = flight_with(fence, [(0, 0, 0), (9, 9, 0)])
+    reached = []
+    for _ in range(80):
+        fly(h, 1.0, dt=0.25)
+        reached += [m.seq for m in h.take("MISSION_ITEM_REACHED")]
+    assert reached == [1, 2, 3]
+    track = local_track(h)
+    keepout = polygon_to_local(INCIDENT.local, KEEPOUT.vertices)
+    assert not point_in_polygon(track, keepout).any()
+
+
+def test_without_avoidance_the_vehicle_brakes_and_holds_at_the_fence():
+    fence = FencePlan((KEEPOUT,)).to_items()
+    h, _ = flight_with(fence, [(0, 0, 0), (9, 9, 0)], params=(("OA_TYPE", 0.0),))
+    fly(h, 60.0, dt=0.25)
+    track = local_track(h)
+    keepout = polygon_to_local(INCIDENT.local, KEEPOUT.vertices)
+    assert not point_in_polygon(track, keepout).any()
+    assert np.linalg.norm(track[-1] - track[-40]) < 0.01  # holding
+    h.take()
+    h.tick(1.0)
+    status = h.take("FENCE_STATUS")[-1]
+    assert status.breach_status == 1
+    assert status.breach_count == 1
+    assert status.breach_type == M.FENCE_BREACH_BOUNDARY
+    assert status.breach_time > 0
+
+
+def test_altitude_never_exceeds_the_fence_maximum():
+    h = Harness(VehicleConfig(home=HOME, params=(("FENCE_ALT_MAX", 30.0),)))
+    h.command(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 60.0)
+    h.ap.track = []
+    fly(h, 40.0)
+    assert max(alt for *_, alt in h.ap.track) <= 300.0 + 30.0
+    assert h.ap.fence_status.breach_type == M.FENCE_BREACH_MAXALT
+
+
+def test_heartbeat_loss_triggers_rtl_and_the_vehicle_lands_at_home():
+    params = (("FS_GCS_TIMEOUT", 3.0),)
+    h, _ = flight_with(FencePlan((operating_area(INCIDENT),)).to_items(), [(5, 5, 1), (9, 9, 1)],
+                       params=params)  # fmt: skip
+    fly(h, 30.0)
+    assert h.ap.mode == FlightMode.AUTO
+    fly(h, 2.9, heartbeat=False)
+    assert h.ap.mode == FlightMode.AUTO
+    fly(h, 0.3, heartbeat=False)
+    assert h.ap.mode == FlightMode.RTL
+    assert any(b"failsafe" in bytes(m.text, "ascii") for m in h.take("STATUSTEXT"))
+    fly(h, 150.0, dt=0.25, heartbeat=False)
+    assert not h.ap.armed
+    assert np.linalg.norm(h.ap.state.pos) < 1.0
+
+
+def test_no_failsafe_before_a_ground_station_was_seen():
+    h = Harness(VehicleConfig(home=HOME))
+    h.command(M.MAV_CMD_DO_SET_MODE, 1, 4)
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 20.0)
+    fly(h, 20.0, heartbeat=False)
+    assert h.ap.mode == FlightMode.GUIDED
+
+
+KEY = bytes(range(32))
+
+
+def test_signing_rejects_unsigned_commands_and_accepts_signed_ones():
+    h = Harness(VehicleConfig(home=HOME), LinkConfig(signing_key=KEY))
+    h.send(
+        M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    )
+    h.tick()
+    assert not h.ap.armed
+    assert h.link.stats.unsigned_rejected >= 1
+    signed = Harness(VehicleConfig(home=HOME), LinkConfig(signing_key=KEY), gcs_key=KEY)
+    signed.send(
+        M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    )
+    signed.tick()
+    assert signed.ap.armed
+    assert signed.take("COMMAND_ACK")[0].get_signed()
+
+
+def test_loss_drops_frames_in_both_directions_reproducibly():
+    counts = []
+    for _ in range(2):
+        h = Harness(VehicleConfig(home=HOME), LinkConfig(loss=0.3, seed=7))
+        for _ in range(200):
+            h.heartbeat()
+            h.tick(0.05)
+        counts.append((h.link.stats.dropped_in, h.link.stats.dropped_out))
+    assert counts[0] == counts[1]
+    assert counts[0][0] > 20
+    assert counts[0][1] > 20
+
+
+def test_latency_delays_replies():
+    h = Harness(VehicleConfig(home=HOME), LinkConfig(latency_s=0.2))
+    h.send(
+        M.MAVLink_command_long_message(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
+    )
+    h.tick(0.05)
+    assert not h.take("COMMAND_ACK")
+    h.tick(0.05, 3)
+    assert not h.take("COMMAND_ACK")
+    h.tick(0.05, 10)  # 0.2 s in, 0.2 s out, plus a tick each way
+    assert h.take("COMMAND_ACK")
