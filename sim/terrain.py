@@ -15,7 +15,7 @@ import numpy as np
 from sim._fields import Fields
 
 if TYPE_CHECKING:
-    from sim.scenario import FuelType, ResourceArea
+    from sim.spec import FuelType, ResourceArea
 
 TERRAIN_KINDS = ("flat", "hills", "valley", "file")
 
