@@ -176,16 +176,16 @@ class SuppressionModel:
         ro = cfg.rollout_depth
         if cfg.reward == "gdm":
             bounds: Bounds = (0, sc.rows, 0, sc.cols)
-            start = self._crop(self.futures[d][j], bounds, stamped)
+            start = self._crop(self.futures[d][j], bounds, stamped, rng)
             after = self._roll(start, bounds, (*now, drop), rng)
             return -float(np.sum(sc.resources * after.burning))
         half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
         inner = _window(drop, half, sc.shape)
         if cfg.reward == "immediate":
-            start = self._crop(self.futures[d][j], inner, stamped)
+            start = self._crop(self.futures[d][j], inner, stamped, rng)
             return self._put_out(start, inner, drop, rng)
         outer = _window(drop, half + ro, sc.shape)
-        start = self._crop(self.futures[d][j], outer, stamped)
+        start = self._crop(self.futures[d][j], outer, stamped, rng)
         r0, r1, c0, c1 = inner
         o0, o2 = outer[0], outer[2]
         local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
@@ -202,8 +202,14 @@ class SuppressionModel:
             suppressed = self._roll(start, outer, (drop,), rng).burning
         return reference - float(np.sum(value * suppressed[local]))
 
-    def _crop(self, state: FireState, bounds: Bounds, stamped: tuple[Drop, ...]) -> FireState:
-        """One sampled future in a window, earlier drops stamped on it."""
+    def _crop(
+        self,
+        state: FireState,
+        bounds: Bounds,
+        stamped: tuple[Drop, ...],
+        rng: np.random.Generator,
+    ) -> FireState:
+        """One sampled future in a window, earlier drops stamped on it (partial cells sampled)."""
         r0, r1, c0, c1 = bounds
         burning = state.burning[r0:r1, c0:c1].copy()
         fuel = state.fuel[r0:r1, c0:c1].copy()
@@ -212,6 +218,8 @@ class SuppressionModel:
         for drop in stamped:
             full, partial = _local_cells(drop, bounds, self.scenario)
             burning[full[:, 0], full[:, 1]] = False
+            out = rng.random(len(partial)) >= spec.p_partial
+            burning[partial[out, 0], partial[out, 1]] = False
             fuel[full[:, 0], full[:, 1]] -= spec.gamma_full
             fuel[partial[:, 0], partial[:, 1]] -= spec.gamma_partial
         np.maximum(fuel, 0, out=fuel)
