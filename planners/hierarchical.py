@@ -3,8 +3,8 @@
 Every minute the surveillance planner moves the drones (k - 1 surveillance iterations per
 drop cycle). One minute before a drop (``View.drop_is_next_minute``) the suppression planner
 plans on that minute's belief B_{k-1}, one drop per helicopter on station at the drop
-minute; the surveillance plan of that same minute is then made knowing the drops and so
-their axes of advance (and keeps knowing them until the drop). Then the runner surveys and
+minute; the surveillance plan of that same minute, which places the drones for the drop
+minute, is then made knowing the drops and so their axes of advance. Then the runner surveys and
 suppresses. Either planner may be absent: surveillance only, suppression only (with perfect
 information the belief is the truth), or joint. Early dispatch, when present, is asked first.
 
@@ -82,7 +82,9 @@ class HierarchicalPlanner:
             if n:
                 drops, extra = self.suppression.plan(view, n)
                 info.update(extra)
-        planned = view.pending_drops if drops is None else drops
+        # the drops of the next minute, whose axes the drones' next cells must keep clear of
+        planned = drops if drops is not None else (
+            view.pending_drops if view.drop_is_next_minute else ())
         moves = None
         if self.surveillance is not None and view.drones is not None:
             aoas = [axis_of_advance(d, view.scenario) for d in planned]

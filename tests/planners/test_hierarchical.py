@@ -1,0 +1,106 @@
+"""Algorithm 1's order of calls with fake planners, and the factory end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners import make_controller
+from planners.hierarchical import HierarchicalPlanner
+from sim.drops import Drop, axis_of_advance
+from sim.episode import run_episode
+
+
+class Log:
+    def __init__(self):
+        self.calls = []
+
+
+class FakeSurveillance:
+    def __init__(self, log):
+        self.log = log
+
+    def plan(self, belief, drones, model, t, aoas=()):
+        self.log.calls.append(("survey", t, tuple(aoas)))
+        return 48, {"surveillance_action": "hover,hover"}  # hover, hover
+
+
+class FakeSuppression:
+    def __init__(self, log):
+        self.log = log
+
+    def plan(self, view, n_drops):
+        self.log.calls.append(("suppress", view.t, n_drops))
+        return tuple(Drop(50, 50 + i, 1) for i in range(n_drops)), {"suppression_action": "x"}
+
+
+class FakeDispatch:
+    def __init__(self, log, at):
+        self.log, self.at = log, at
+
+    def decide(self, view):
+        self.log.calls.append(("dispatch", view.t))
+        return view.t == self.at, {}
+
+
+def test_suppression_is_planned_the_minute_before_a_drop_and_surveillance_knows_its_aoa(case1):
+    log = Log()
+    ctl = HierarchicalPlanner(FakeSurveillance(log), FakeSuppression(log))
+    result = run_episode(case1, 0, ctl, minutes=26)
+    suppress = [c for c in log.calls if c[0] == "suppress"]
+    assert [c[1] for c in suppress] == [14, 19, 24]  # drops at 15, 20, 25
+    i = log.calls.index(("suppress", 14, 1))
+    survey = log.calls[i + 1]
+    assert survey[:2] == ("survey", 14)
+    assert survey[2] == (axis_of_advance(Drop(50, 50, 1), case1),)
+    # only the minute before a drop places drones for it
+    assert next(c for c in log.calls if c[:2] == ("survey", 15))[2] == ()
+    assert next(c for c in log.calls if c[:2] == ("survey", 13))[2] == ()
+    surveys = [c[1] for c in log.calls if c[0] == "survey"]
+    assert surveys == list(range(case1.timeline.drones_on_station_min, 26))
+    assert result.summary["drops"] == 3
+
+
+def test_dispatch_brings_two_drops_per_drop_minute_after_the_delay(case1):
+    log = Log()
+    ctl = HierarchicalPlanner(None, FakeSuppression(log), FakeDispatch(log, at=20))
+    result = run_episode(case1, 0, ctl, minutes=41, perfect_information=True)
+    suppress = [c for c in log.calls if c[0] == "suppress"]
+    # second S-70 called at 20, on station at 30: two drops from the 30 drop on
+    assert suppress == [("suppress", 14, 1), ("suppress", 19, 1), ("suppress", 24, 1),
+                        ("suppress", 29, 2), ("suppress", 34, 2), ("suppress", 39, 2)]
+    assert result.summary["early_dispatch_t_min"] == 20
+    assert result.summary["drops"] == 3 * 1 + 3 * 2
+    assert ("dispatch", 21) not in log.calls  # asked until it fires, then never again
+
+
+@pytest.mark.parametrize("mode", [("uncertainty", "none"), ("none", "ldm"), ("myopic", "gdm")])
+def test_factory_builds_every_mode_and_reports_flat_info(case1, mode):
+    surveillance, suppression = mode
+    ctl = make_controller(case1, 0, surveillance=surveillance, suppression=suppression,
+                          iterations=30, time_limit_s=0)
+    result = run_episode(case1, 0, ctl, minutes=16, perfect_information=surveillance == "none")
+    keys = set().union(*(row.keys() for row in result.timeline))
+    if surveillance != "none":
+        assert {"surveillance_action", "surveillance_iterations", "surveillance_depth",
+                "surveillance_time_s"} <= keys
+    if suppression != "none":
+        assert {"suppression_action", "suppression_iterations", "suppression_time_s"} <= keys
+        assert result.summary["drops"] == 1
+
+
+def test_factory_runs_are_repeatable_with_no_time_limit(case1):
+    runs = []
+    for _ in range(2):
+        ctl = make_controller(case1, 3, surveillance="uncertainty", suppression="ldm",
+                              iterations=40, time_limit_s=0)
+        runs.append(run_episode(case1, 3, ctl, minutes=21))
+    a, b = ([(r["drones"], r["drops"]) for r in run.timeline] for run in runs)
+    assert a == b
+    destroyed = [run.summary["resources_destroyed"] for run in runs]
+    assert np.isclose(*destroyed)
+
+
+def test_factory_rejects_unknown_policies(case1):
+    with pytest.raises(ValueError, match="suppression"):
+        make_controller(case1, 0, suppression="water-cannon")
