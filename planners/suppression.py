@@ -137,6 +137,15 @@ class SuppressionModel:
             cells = admitted_cells(burning, scenario, config.asr, rng)
             self._actions.append(action_ids(cells, scenario))
         self._q_crops: dict[Bounds, np.ndarray] = {}
+        self._cell_cache: dict[tuple[Drop, Bounds], tuple[np.ndarray, np.ndarray]] = {}
+
+    def _cells(self, drop: Drop, bounds: Bounds) -> tuple[np.ndarray, np.ndarray]:
+        key = (drop, bounds)
+        cells = self._cell_cache.get(key)
+        if cells is None:
+            cells = _local_cells(drop, bounds, self.scenario)
+            self._cell_cache[key] = cells
+        return cells
 
     def _reference(self, futures: FireState, rng: np.random.Generator) -> np.ndarray:
         """Expected D after RO minutes unsuppressed from each future, (futures, H, W)."""
@@ -191,7 +200,7 @@ class SuppressionModel:
         local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
         value = sc.resources[r0:r1, c0:c1]
         others = (*stamped, *now)
-        if any(_touches(x, outer, sc) for x in others):
+        if any(sum(map(len, self._cells(x, outer))) for x in others):
             both = FireState(*(np.stack([a, a]) for a in
                                (start.burning, start.fuel, start.ignited)))
             out = self._roll(both, outer, (*now, drop), rng, reference_drops=now)
@@ -216,7 +225,7 @@ class SuppressionModel:
         ignited = state.ignited[r0:r1, c0:c1].copy()
         spec = self.scenario.suppression
         for drop in stamped:
-            full, partial = _local_cells(drop, bounds, self.scenario)
+            full, partial = self._cells(drop, bounds)
             burning[full[:, 0], full[:, 1]] = False
             out = rng.random(len(partial)) >= spec.p_partial
             burning[partial[out, 0], partial[out, 1]] = False
@@ -254,7 +263,7 @@ class SuppressionModel:
         delta = np.ones(shape)
         beta = np.zeros(shape, dtype=np.int16)
         for drop in drops:
-            full, partial = _local_cells(drop, bounds, self.scenario)
+            full, partial = self._cells(drop, bounds)
             delta[full[:, 0], full[:, 1]] = 0.0
             delta[partial[:, 0], partial[:, 1]] *= spec.p_partial
             beta[full[:, 0], full[:, 1]] += spec.gamma_full
@@ -264,7 +273,7 @@ class SuppressionModel:
     def _put_out(
         self, start: FireState, bounds: Bounds, drop: Drop, rng: np.random.Generator
     ) -> float:
-        full, partial = _local_cells(drop, bounds, self.scenario)
+        full, partial = self._cells(drop, bounds)
         n_full = int(np.count_nonzero(start.burning[full[:, 0], full[:, 1]]))
         n_part = int(np.count_nonzero(start.burning[partial[:, 0], partial[:, 1]]))
         return float(n_full + rng.binomial(n_part, 1.0 - self.scenario.suppression.p_partial))
@@ -285,11 +294,6 @@ def _local_cells(
         ok = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)
         out.append(cells[ok] - (r0, c0))
     return out[0], out[1]
-
-
-def _touches(drop: Drop, bounds: Bounds, scenario: Scenario) -> bool:
-    full, partial = _local_cells(drop, bounds, scenario)
-    return len(full) + len(partial) > 0
 
 
 class SuppressionPlanner:
