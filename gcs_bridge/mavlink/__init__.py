@@ -8,6 +8,7 @@ Layers, each importing only those above it in this list:
 - ``link``: the :class:`Link` seam and :class:`MavlinkLink` over pymavlink connections;
   ``memlink``: in-memory links with faults and simulated time, for tests.
 - ``operation``: the request/response state machine base (one timer, retries, one finish).
+- ``validate``: what makes items uploadable (checked before anything is sent).
 - ``transfer``: the mission transfer engine (:class:`Upload`, :class:`Download`,
   :class:`Clear` for mission, fence and rally); ``command``: commands with ACK and retry.
 - ``telemetry``: discovery by heartbeat, the telemetry cache, link-loss detection.
@@ -17,7 +18,8 @@ Layers, each importing only those above it in this list:
 
 Errors: transfers and commands never raise for what a vehicle does; they finish with a
 closed result enum (:class:`Result`, :class:`CommandResult`). Only a missing vehicle raises
-(:class:`NoVehicle`), and opening a link raises ``OSError``.
+(:class:`NoVehicle`), and opening a link raises ``ValueError`` (a malformed connection
+string) or ``OSError``.
 """
 
 from gcs_bridge.mavlink._wire import Address, Message, decode_item, encode_item
@@ -37,8 +39,8 @@ from gcs_bridge.mavlink.transfer import (
     TransferConfig,
     TransferOutcome,
     Upload,
-    validate_items,
 )
+from gcs_bridge.mavlink.validate import validate_items
 
 __all__ = [
     "Address",

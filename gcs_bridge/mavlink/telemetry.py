@@ -68,9 +68,16 @@ class Telemetry:
             if msg.type == mavlink.MAV_TYPE_GCS or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
                 return None
             known = self._vehicles.get(sysid)
+            compid = msg.get_srcComponent()
+            if (
+                known is not None
+                and compid != known.component_id
+                and known.component_id == mavlink.MAV_COMP_ID_AUTOPILOT1
+            ):
+                return None  # another component of the vehicle: its autopilot speaks for it
             self._vehicles[sysid] = VehicleInfo(
                 sysid,
-                msg.get_srcComponent(),
+                compid,
                 msg.type,
                 msg.autopilot,
                 known.first_seen if known else now,

@@ -6,13 +6,20 @@ from dataclasses import replace
 
 import pytest
 
-from gcs_bridge.mavlink import CommandResult, NoVehicle, Result, Upload, upload_and_verify
-from gcs_bridge.mavlink._wire import mavlink
+from gcs_bridge.mavlink import (
+    CommandResult,
+    NoVehicle,
+    Result,
+    Telemetry,
+    Upload,
+    upload_and_verify,
+)
+from gcs_bridge.mavlink._wire import Address, mavlink
 from gcs_bridge.mavlink.link import LinkConfig
 from gcs_bridge.mavlink.memlink import Faults
 from gcs_bridge.mavlink.testing import MockAutopilot, MockConfig
 from mission.items import MissionType
-from tests.gcs_bridge.mavlink.helpers import simulated, waypoints
+from tests.gcs_bridge.mavlink.helpers import from_vehicle, simulated, waypoints
 
 
 def test_station_discovers_vehicle_by_heartbeat_and_caches_telemetry():
@@ -193,3 +200,15 @@ def test_two_vehicles_upload_at_once_on_one_link():
     assert all(op.outcome.ok for op in ops)
     assert first.plans[MissionType.MISSION] == waypoints(10)
     assert second.plans[MissionType.MISSION] == waypoints(10)
+
+
+def test_telemetry_keeps_the_autopilot_as_the_vehicle_when_other_components_beat():
+    telemetry = Telemetry()
+    beat = mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3)
+    companion = mavlink.MAVLink_heartbeat_message(18, 3, 0, 0, 4, 3)
+    gcs = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3)
+    assert telemetry.update(from_vehicle(beat), 0.0) is not None
+    assert telemetry.update(from_vehicle(companion, Address(1, 191)), 1.0) is None
+    assert telemetry.update(from_vehicle(gcs, Address(200, 190)), 1.0) is None
+    assert [(v.system_id, v.component_id) for v in telemetry.vehicles()] == [(1, 1)]
+    assert telemetry.is_lost(1, 5.5)
