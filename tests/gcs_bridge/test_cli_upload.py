@@ -173,29 +173,41 @@ def test_upload_bad_connection_string_exits_2(plan_file, capsys, url, why):
 sim_vehicle = pytest.importorskip("sim.vehicle")
 
 
-def test_upload_to_our_simulated_vehicle_and_read_it_back(plan_file, capsys):
+@pytest.fixture
+def sim_vehicle_port(request):
+    """Our simulated vehicle on a thread, on UDP loopback (param: its signing key or None)."""
     port = _free_udp_port()
+    link = sim_vehicle.LinkConfig(signing_key=getattr(request, "param", None))
     vehicle = sim_vehicle.create_vehicle(
-        f"udpin:127.0.0.1:{port}", sim_vehicle.VehicleConfig(home=HOME)
+        f"udpin:127.0.0.1:{port}", sim_vehicle.VehicleConfig(home=HOME), link
     )
     stop = threading.Event()
     thread = threading.Thread(target=vehicle.run, args=(stop,), daemon=True)
     thread.start()
-    try:
-        status = main(["upload", "--mavlink", f"udpout:127.0.0.1:{port}", str(plan_file)])
-        out = capsys.readouterr()
-        assert status == 0, out.err
-        plan = read_plan(plan_file)
-        station = GroundStation(open_link(f"udpout:127.0.0.1:{port}"))
-        station.wait_vehicle(1, timeout=5)
-        mission = station.download(1, MissionType.MISSION)
-        fence = station.download(1, MissionType.FENCE)
-        station.close()
-        assert compare_items(plan.mission, mission.items, ignore_home=True) == []
-        assert compare_items(plan.fence_items(), fence.items) == []
-    finally:
-        stop.set()
-        thread.join(timeout=5)
+    yield port
+    stop.set()
+    thread.join(timeout=5)
+
+
+def test_upload_to_our_simulated_vehicle_and_read_it_back(plan_file, sim_vehicle_port, capsys):
+    url = f"udpout:127.0.0.1:{sim_vehicle_port}"
+    status = main(["upload", "--mavlink", url, str(plan_file)])
+    assert status == 0, capsys.readouterr().err
+    plan = read_plan(plan_file)
+    station = GroundStation(open_link(url))
+    station.wait_vehicle(1, timeout=5)
+    mission = station.download(1, MissionType.MISSION)
+    fence = station.download(1, MissionType.FENCE)
+    station.close()
+    assert compare_items(plan.mission, mission.items, ignore_home=True) == []
+    assert compare_items(plan.fence_items(), fence.items) == []
+
+
+@pytest.mark.parametrize("sim_vehicle_port", [KEY], indirect=True, ids=["signed"])
+def test_upload_signed_to_our_simulated_vehicle_with_signing(plan_file, sim_vehicle_port, capsys):
+    url = f"udpout:127.0.0.1:{sim_vehicle_port}"
+    assert main(["upload", "--mavlink", url, "--signing-key", KEY.hex(), str(plan_file)]) == 0
+    assert "fence:" in capsys.readouterr().out
 
 
 @pytest.mark.skipif(
