@@ -115,3 +115,24 @@ def test_signing_key_from_hex_and_passphrase():
     with pytest.raises(ValueError, match="32 bytes"):
         SigningConfig(b"short")
     assert "00010203" not in repr(SigningConfig(KEY))
+
+
+def test_upload_over_tcp_loopback():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    vehicle_link = open_link(
+        f"tcpin:127.0.0.1:{port}", LinkConfig(source_system=1, source_component=1)
+    )
+    mock = MockAutopilot(vehicle_link, MonotonicClock())
+    mock.start_thread()
+    try:
+        station = GroundStation(open_link(f"tcp:127.0.0.1:{port}"))
+        station.wait_vehicle(1, timeout=5)
+        items = waypoints(20, MissionType.RALLY)
+        assert upload_and_verify(station, 1, items, MissionType.RALLY).ok
+        station.close()
+        assert mock.plans[MissionType.RALLY] == items
+    finally:
+        mock.stop_thread()
+        vehicle_link.close()
