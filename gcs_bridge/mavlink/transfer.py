@@ -325,6 +325,9 @@ class Download(_Transfer):
             self.count = msg.count
             self._step = Step.REQUEST_ITEMS
             self._next_or_finish()
+        elif kind == "MISSION_COUNT" and msg.count != self.count:
+            detail = f"the vehicle's plan changed during the download ({self.count} -> {msg.count})"
+            self._end(Result.PROTOCOL_ERROR, detail)
         elif kind == "MISSION_ITEM_INT" and self._step is Step.REQUEST_ITEMS:
             self._on_item(msg)
         elif kind == "MISSION_ACK" and msg.type != mavlink.MAV_MISSION_ACCEPTED:

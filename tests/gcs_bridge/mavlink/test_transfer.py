@@ -390,6 +390,17 @@ def test_download_gives_up_after_retries_on_a_missing_item():
     assert "item 0 of 3" in download.outcome.detail
 
 
+def test_download_fails_when_the_count_changes_midway():
+    download, _, _ = make_download()
+    download.start()
+    download.handle(count(3))
+    download.handle(count(3))
+    assert not download.done
+    download.handle(count(4))
+    assert download.outcome.result is Result.PROTOCOL_ERROR
+    assert "3 -> 4" in download.outcome.detail
+
+
 def test_download_fails_on_error_ack():
     download, _, _ = make_download()
     download.start()
