@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -117,6 +118,19 @@ class Pool:
                     future.cancel()
 
 
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast on a ``host:port`` nobody listens on (``ray.init`` retries for minutes)."""
+    if address in ("auto", "local"):
+        return
+    host, sep, port = address.split("://", 1)[-1].rpartition(":")
+    if not sep or not port.isdigit():
+        raise ConnectionError(f"{address!r} is not HOST:PORT, 'auto' or 'local'")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise ConnectionError(f"nothing answers at {host}:{port} ({exc})") from exc
+
+
 class Ray:
     """Ray tasks, one per episode. ``address``: a cluster address, ``"auto"`` or ``"local"``.
 
@@ -133,6 +147,7 @@ class Ray:
             ) from exc
         self._ray = ray
         if not ray.is_initialized():
+            _check_reachable(address)
             kwargs = dict(init_kwargs)
             if address != "local":
                 kwargs["address"] = address

@@ -51,6 +51,8 @@ def test_over_time_figures_from_the_saved_files(
         (["--minutes", "0"], "minutes: must be >= 1"),
         (["--workers", "0"], "--workers: must be >= 1"),
         (["--workers", "2", "--ray", "auto"], "exclude each other"),
+        (["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: cannot connect: nothing answers"),
+        (["--ray", "nowhere"], "is not HOST:PORT"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(

@@ -13,7 +13,6 @@ from tests.planners.experiments.conftest import comparable, tiny_grid
 ray = pytest.importorskip("ray")
 
 
-
 @pytest.fixture(scope="module")
 def local_cluster() -> Iterator[None]:
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
