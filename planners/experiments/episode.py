@@ -5,7 +5,9 @@ the Ray tasks all call. It builds the scenario and the controller from the spec 
 the numbers depend on nothing but the spec.
 
 The controller: with no surveillance and no suppression it is :class:`sim.episode.Idle`,
-the no-policy controller; otherwise ``planners.make_controller`` (the planners package).
+the no-policy controller; otherwise ``planners.make_controller`` (the planners package),
+with no wall-clock cap unless the budget sets one, so a decision depends on its iterations
+and seed alone, never on the machine's speed or load.
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ TIMELINE_FIELDS = (
     "ring_radius_m", "belief_accuracy", "belief_accuracy_burning", "helicopters",
 )  # fmt: skip
 _DUPLICATES = {"scenario", "spread", "seed"}  # summary keys already among the settings
+#: make_controller's "no wall-clock cap": the planners stop on iterations alone (repeatable)
+_NO_CAP = 0.0
 
 
 class PlannersMissing(RuntimeError):
@@ -91,7 +95,7 @@ def make_controller_for(spec: EpisodeSpec, scenario: Scenario) -> Controller:
         perfect_information=spec.perfect_information,
         early_dispatch=spec.early_dispatch,
         iterations=spec.budget.iterations,
-        time_limit_s=spec.budget.time_limit_s,
+        time_limit_s=_NO_CAP if spec.budget.time_limit_s is None else spec.budget.time_limit_s,
     )
 
 

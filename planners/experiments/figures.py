@@ -5,9 +5,9 @@
 - ``final-destruction.png``: resources destroyed at the end, one box per method (Figs. 19, 22).
 - ``status.png``: % of runs fully suppressed / contained / escaped per method (Fig. 20).
 - ``surveillance-accuracy.png``: overall and burning-cell belief accuracy over time (Fig. 15).
-- ``dispatch-prediction.png``: the linear-regression prediction of the ring radius at the
-  horizon, made at each minute T from the ring radii sampled every ``d_T`` minutes up to T
-  (the paper's Algorithm 5), for no, one and two aircraft (Fig. 14).
+- ``dispatch-prediction.png``: the early-dispatch rule's linear-regression prediction of
+  the ring radius at the horizon, made at each minute T from the ring radii at the drop
+  minutes up to T (the paper's Algorithm 5), for no, one and two aircraft (Fig. 14).
 """
 
 from __future__ import annotations
@@ -23,31 +23,38 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from planners.dispatch import DispatchConfig, linear_regression
 from planners.experiments.report import SweepData
 from planners.experiments.spec import METHODS
 from planners.experiments.stats import mean_ci
 from sim.metrics import STATUSES
+from sim.scenario import load_case
 
-__all__ = ["predict_ring_at", "predicted_ring_curve", "write_figures"]
+__all__ = ["predicted_ring_curve", "write_figures"]
 
-#: ring samples every d_T minutes, as Algorithm 5 records them (one drop cycle, k = 5)
-RING_EVERY_MIN = 5
 DISPATCH_LABELS = {"none": "no aircraft", "ldm": "one aircraft", "ldm-ed": "two aircraft"}
 STATUS_COLOURS = {"suppressed": "#2a9d8f", "contained": "#e9c46a", "escaped": "#e76f51"}
 
 
-def predict_ring_at(times: Sequence[float], radii: Sequence[float], horizon: float) -> float:
-    """Linear regression of ring radius on time, evaluated at ``horizon`` (needs 2 samples)."""
-    slope, intercept = np.polyfit(np.asarray(times, float), np.asarray(radii, float), 1)
-    return float(slope * horizon + intercept)
+def predicted_ring_curve(
+    ring: np.ndarray,
+    sample_minutes: Sequence[int],
+    horizon: int,
+    min_points: int = DispatchConfig.min_points,
+) -> np.ndarray:
+    """(horizon + 1,): at each minute T, the early-dispatch rule's prediction of the ring
+    radius at ``horizon``, regressed on the ring radii at the ``sample_minutes`` <= T.
 
-
-def predicted_ring_curve(ring: np.ndarray, horizon: int, every: int = RING_EVERY_MIN) -> np.ndarray:
-    """(horizon + 1,) the prediction at each minute T from samples at 0, d_T, ... <= T."""
+    The regressor is the planners' own (:func:`planners.dispatch.linear_regression`), fed the
+    samples it sees in an episode (one per drop minute); NaN until ``min_points`` samples.
+    """
     out = np.full(horizon + 1, np.nan)
-    for t in range(every, horizon + 1):
-        times = np.arange(0, t + 1, every)
-        out[t] = predict_ring_at(times, ring[times], horizon)
+    minutes = np.array([t for t in sample_minutes if t <= horizon], dtype=int)
+    rng = np.random.default_rng(0)  # the linear regressor draws nothing
+    for t in range(horizon + 1):
+        times = minutes[minutes <= t]
+        if len(times) >= min_points:
+            out[t] = linear_regression(times, ring[times], float(horizon), rng)
     return out
 
 
@@ -75,7 +82,7 @@ def _over_time(
     data: SweepData,
     path: Path,
     metrics: Sequence[tuple[str, str, float]],
-    curve: Callable[[np.ndarray], np.ndarray] | None = None,
+    curve: Callable[[int, np.ndarray], np.ndarray] | None = None,
     label: Callable[[str], str] = _label,
 ) -> Path:
     """A row per (case, metric), a column per spread, a band per method."""
@@ -87,7 +94,7 @@ def _over_time(
             for method in data.methods:
                 curves = data.curves(case, spread, method, metric)
                 if curve is not None:
-                    curves = np.array([curve(c) for c in curves]).reshape(len(curves), -1)
+                    curves = np.array([curve(case, c) for c in curves]).reshape(len(curves), -1)
                 _band(ax, curves, label(method), scale)
             ax.set_title(f"Case {case}, {spread}")
             ax.set_xlabel("t (min)")
@@ -138,6 +145,10 @@ def _status(data: SweepData, path: Path) -> Path:
     return path
 
 
+def _drop_minutes(case: int) -> list[int]:
+    return load_case(case).timeline.drop_minutes()
+
+
 def write_figures(data: SweepData, folder: Path) -> list[Path]:
     """The experiment's figures in ``folder``; returns their paths."""
     folder = Path(folder)
@@ -166,7 +177,7 @@ def write_figures(data: SweepData, folder: Path) -> list[Path]:
             data,
             folder / "dispatch-prediction.png",
             ring,
-            curve=lambda r: predicted_ring_curve(r, horizon),
+            curve=lambda case, r: predicted_ring_curve(r, _drop_minutes(case), horizon),
             label=lambda m: DISPATCH_LABELS.get(m, m),
         ),
         _status(data, folder / "status.png"),

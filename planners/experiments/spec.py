@@ -145,10 +145,11 @@ EXPERIMENTS: dict[str, Experiment] = {
 class Budget:
     """What every episode of a sweep shares: the horizon and the planners' budgets.
 
-    ``minutes=None`` runs to the scenario's horizon (120 min); ``iterations=None`` and
-    ``time_limit_s=None`` keep the planners' defaults (the paper's 1000 iterations). A time
-    limit makes the numbers depend on the machine's speed and load, so the experiments leave
-    it unset by default.
+    ``minutes=None`` runs to the scenario's horizon (120 min); ``iterations=None`` keeps the
+    planners' default (the paper's 1000 iterations per decision). ``time_limit_s=None`` runs
+    the planners without a wall-clock cap (the paper caps at 30 s and 120 s, which 1000
+    iterations stay well under here): a cap makes the numbers depend on the machine's speed
+    and load, so the experiments leave it off unless asked.
     """
 
     minutes: int | None = None
