@@ -7,11 +7,16 @@ frames dropped in each direction by the vehicle's link (the ground station then 
 20 retries, as for a lossy radio). Each figure is the median of several uploads; the time
 of one verified upload (upload, then download and compare) is an extra field. At 30 %
 loss the time is set by the spec's 250 ms item timeout: about one timeout per item.
+
+The reference is MAVSDK's ``mission_raw`` (C++ core, the same protocol) uploading the same
+missions to the same vehicle afterwards: its median time, and how many of its uploads
+succeeded (``reference_successes``: at 30 % loss they time out).
 """
 
 from __future__ import annotations
 
 import socket
+import statistics
 import threading
 import time
 from collections.abc import Iterator
@@ -79,21 +84,62 @@ def _measure(name: str, n: int, loss: float, runs: int, goal: float) -> Result:
         verified = upload_and_verify(station, 1, _mission(n, salt=runs), MissionType.MISSION)
         verified_s = time.perf_counter() - start
         station.close()
-    if not verified.ok:
-        raise RuntimeError(f"{name}: verification failed: {verified.describe()}")
+        if not verified.ok:
+            raise RuntimeError(f"{name}: verification failed: {verified.describe()}")
+        reference = _mavsdk_uploads(port, n, runs if not loss else min(runs, 2))
+    successes = [t for t, ok in reference if ok]
     return Result(
         name=name,
         unit="s",
         samples=upload_s,
         goal=goal,
+        reference=statistics.median(successes) if successes else None,
         extra={
             "items": n,
             "loss": loss,
             "verified_s": verified_s,
             "mean_retries": total_retries / runs,
             "vehicle": "sim.vehicle (ArduPilot flavour, 200 Hz loop) over UDP loopback",
+            "reference_impl": "MAVSDK mission_raw (mavsdk 4.x)",
+            "reference_successes": f"{len(successes)}/{len(reference)}",
+            "reference_s": [t for t, _ in reference],
         },
     )
+
+
+def _mavsdk_uploads(port: int, n: int, runs: int) -> list[tuple[float, bool]]:
+    """(seconds, succeeded) of ``runs`` MAVSDK mission_raw uploads to the vehicle at ``port``."""
+    try:
+        from mavsdk import ComponentType, Configuration, Mavsdk
+        from mavsdk.plugins.mission_raw import mission_raw
+    except ImportError:
+        return []
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    sdk.add_any_connection(f"udpout://127.0.0.1:{port}")
+    system = sdk.first_autopilot(20.0)
+    if system is None:
+        sdk.destroy()
+        return []
+    raw = mission_raw.MissionRaw(system)
+    times = []
+    for run in range(runs):
+        items = [
+            mission_raw.MissionItem(
+                i.seq, int(i.frame), int(i.command), i.current, i.autocontinue,
+                i.param1, i.param2, i.param3, i.param4, i.x, i.y, float(i.z), int(i.mission_type),
+            )
+            for i in _mission(n, salt=100 + run)
+        ]  # fmt: skip
+        start = time.perf_counter()
+        try:
+            raw.upload_mission(items)
+            ok = True
+        except Exception:  # MAVSDK reports a failed upload as an exception
+            ok = False
+        times.append((time.perf_counter() - start, ok))
+    raw.destroy()
+    sdk.destroy()
+    return times
 
 
 def run(quick: bool = False) -> list[Result]:
