@@ -199,7 +199,8 @@ class _Run:
             applied = self.pending[: self.helicopters(t)]
             self.pending = ()
         aoa = tuple(axis_of_advance(d, sc) for d in (applied or self.pending))
-        self.account_drones(aoa)
+        # the helicopter flies the axis in the drop minute: that is when drones must be clear
+        self.account_drones(aoa[: len(applied)])
         record = self.record(t, applied, aoa, decision)
         self.timeline.append(record.metrics)
         if self.on_minute is not None:
@@ -214,13 +215,13 @@ class _Run:
             )
         return self.truth.burning.any() and not metrics.reached_edge(self.truth.burning)
 
-    def account_drones(self, aoa: tuple[AOA, ...]) -> None:
+    def account_drones(self, flown: tuple[AOA, ...]) -> None:
         if self.drones is None:
             return
         sc = self.scenario
         sep = distance_m(self.drones[0], self.drones[1], sc.airspace.cell_m)
         self.min_sep = min(self.min_sep, sep)
-        for segment in aoa:
+        for segment in flown:
             for d in self.drones:
                 if distance_to_aoa_m(d, segment, sc) < sc.airspace.keepout_m:
                     self.incursions += 1

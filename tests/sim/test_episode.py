@@ -68,13 +68,13 @@ def test_a_dispatched_second_helicopter_joins_after_its_delay_and_both_drop(case
     assert result.summary["early_dispatch_t_min"] == 20
 
 
-def test_drones_inside_the_keepout_of_an_active_aoa_are_counted(case1):
+def test_drones_inside_the_keepout_while_the_helicopter_flies_its_axis_are_counted(case1):
     hover = 6 * 7 + 6  # both hover
     # park drone 1 right on the point drop's AOA (it ends at the aim point (50, 50))
     sc = scenario_from_dict({"airspace": {"drone_start": [[5, 4, 3], [0, 9, 3]]}}, "<t>")
     ctl = Scripted(sc, moves=lambda view: hover)
     result = run_episode(sc, 4, ctl, minutes=21)
-    assert result.summary["keepout_incursions"] >= 4  # minutes 14, 15, 19, 20 at least
+    assert result.summary["keepout_incursions"] == 2  # drone 1 in the drop minutes 15 and 20
 
 
 def test_an_invalid_joint_move_is_refused(case1):
