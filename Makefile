@@ -20,7 +20,7 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(STAMP)
 
 # The main job. For now the fire world runs in-process (the MAVLink/Zenoh loopback comes later).
-RUN_ARGS ?= --no-mavlink --no-zenoh --case 1 --spread moderate
+RUN_ARGS ?= --no-mavlink --no-zenoh --case 1 --spread moderate --surveillance uncertainty --suppression ldm
 run: $(STAMP)
 	$(BIN)/wildfire-gcs run $(RUN_ARGS)
 

@@ -26,8 +26,8 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
     where.add_argument("--case", type=int, default=None, help="the paper's case 1-4 (default 1)")
     where.add_argument("--scenario", type=Path, help="a scenario TOML file instead of --case")
     p.add_argument("--spread", default=None, help="slow|moderate|rapid|ultrarapid")
-    p.add_argument("--surveillance", default="none", help="|".join(SURVEILLANCE))
-    p.add_argument("--suppression", default="none", help="|".join(SUPPRESSION))
+    p.add_argument("--surveillance", default="uncertainty", help="|".join(SURVEILLANCE))
+    p.add_argument("--suppression", default="ldm", help="|".join(SUPPRESSION))
     p.add_argument(
         "--perfect-information",
         action="store_true",
