@@ -67,17 +67,17 @@ class SuppressionConfig:
     """Suppression planner settings; defaults from the paper's Table 2.
 
     ``rollout_depth`` is RO (paper: 10); ``window_scale`` sets L's half-width to the drop's
-    reach plus window_scale * RO cells (0.5: Case 1 fronts advance 2-3 cells in 10 min, so
-    a drop's effect rarely reaches RO / 2 cells past its pattern); ``futures`` and
-    ``reference_samples`` set how many internal-model runs stand for the future fire and
-    for the LDM reference.
+    reach plus window_scale * RO cells (1: as far as a drop's effect can reach in RO
+    minutes, so nothing it changes is cut off; 0.5 lost more fires at rapid spread);
+    ``futures`` and ``reference_samples`` set how many internal-model runs stand for the
+    future fire and for the LDM reference.
     """
 
     reward: str = "ldm"
     mcts: MCTSConfig = field(default_factory=_paper_mcts)
     asr: ASRConfig = field(default_factory=ASRConfig)
     rollout_depth: int = 10
-    window_scale: float = 0.5
+    window_scale: float = 1.0
     futures: int = 8
     reference_samples: int = 4
 
