@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planners.mcts import MCTSConfig
 from planners.surveillance import (
@@ -141,3 +143,24 @@ def test_depth_falls_when_the_time_limit_would_starve_root_actions(scenario):
     )
     untimed._seconds_per_step = 1.0
     assert untimed.depth_for(49) == 3
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.tuples(st.integers(0, 9), st.integers(0, 9), st.integers(0, 6)),
+    st.tuples(st.integers(0, 9), st.integers(0, 9), st.integers(0, 6)),
+)
+def test_every_listed_joint_move_keeps_both_drones_inside_and_apart(p1, p2):
+    from sim.airspace import inside, move, split_joint
+
+    scenario = load_case(1, "moderate")
+    if p1 == p2:
+        return
+    m = model(scenario)
+    acts = m.actions(m.root((p1, p2)))
+    spec = scenario.airspace
+    for a in acts.tolist():
+        m1, m2 = split_joint(a)
+        q1, q2 = move(p1, m1), move(p2, m2)
+        assert inside(q1, spec) and inside(q2, spec) and q1 != q2
+    assert len(set(acts.tolist())) == len(acts)
