@@ -72,6 +72,29 @@ class FireState:
         return self.ignited & ~self.burning
 
 
+def _batched(
+    state: FireState, q: np.ndarray, suppression: Suppression | None
+) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(single, burning, fuel, ignited, delta, beta) as (B, H, W) arrays for the kernels."""
+    single = state.burning.ndim == 2
+    burning = state.burning[None] if single else state.burning
+    fuel = state.fuel[None] if single else state.fuel
+    ignited = state.ignited[None] if single else state.ignited
+    if q.shape != (8, *burning.shape[1:]):
+        raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
+    if suppression is None:
+        return single, burning, fuel, ignited, np.ones((1, 1, 1)), np.zeros((1, 1, 1), np.int16)
+    delta = np.ascontiguousarray(np.broadcast_to(suppression.delta, burning.shape), np.float64)
+    beta = np.ascontiguousarray(np.broadcast_to(suppression.beta, burning.shape), np.int16)
+    return single, burning, fuel, ignited, delta, beta
+
+
+def _unbatched(single: bool, burning, fuel, ignited) -> FireState:
+    if single:
+        return FireState(burning[0], fuel[0], ignited[0])
+    return FireState(burning, fuel, ignited)
+
+
 def step(
     state: FireState,
     q: np.ndarray,
@@ -80,28 +103,13 @@ def step(
     suppression: Suppression | None = None,
 ) -> FireState:
     """One minute of fire: a new state, ``state`` untouched. ``q`` is 1 - p, (8, H, W)."""
-    single = state.burning.ndim == 2
-    burning = state.burning[None] if single else state.burning
-    fuel = state.fuel[None] if single else state.fuel
-    ignited = state.ignited[None] if single else state.ignited
-    if q.shape != (8, *burning.shape[1:]):
-        raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
-    out_b = burning.copy()
-    out_f = fuel.copy()
-    out_i = ignited.copy()
-    if suppression is None:
-        delta = np.ones((1, 1, 1))
-        has_delta = False
-    else:
-        delta = np.broadcast_to(suppression.delta, burning.shape)
-        delta = np.ascontiguousarray(delta, dtype=np.float64)
-        has_delta = True
+    single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
+    out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
+    has_delta = suppression is not None
     _step_kernel(burning, fuel, q, int(alpha), delta, has_delta, rng, out_b, out_f, out_i)
-    if suppression is not None:
-        out_f = np.maximum(out_f - suppression.beta, 0).astype(np.int16)
-    if single:
-        return FireState(out_b[0], out_f[0], out_i[0])
-    return FireState(out_b, out_f, out_i)
+    if has_delta:
+        out_f = np.maximum(out_f - beta, 0).astype(np.int16)
+    return _unbatched(single, out_b, out_f, out_i)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -156,24 +164,11 @@ def propagate(
     The same draws as calling :func:`step` ``steps`` times with one ``rng``; used by the
     planners to roll out many small windows without a Python call per minute.
     """
-    single = state.burning.ndim == 2
-    burning = state.burning[None] if single else state.burning
-    fuel = state.fuel[None] if single else state.fuel
-    ignited = state.ignited[None] if single else state.ignited
-    if q.shape != (8, *burning.shape[1:]):
-        raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
-    if suppression is None:
-        delta = np.ones((1, 1, 1))
-        beta = np.zeros((1, 1, 1), dtype=np.int16)
-    else:
-        delta = np.ascontiguousarray(np.broadcast_to(suppression.delta, burning.shape), np.float64)
-        beta = np.ascontiguousarray(np.broadcast_to(suppression.beta, burning.shape), np.int16)
+    single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
     out_b, out_f, out_i = _propagate_kernel(
         burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, rng
     )
-    if single:
-        return FireState(out_b[0], out_f[0], out_i[0])
-    return FireState(out_b, out_f, out_i)
+    return _unbatched(single, out_b, out_f, out_i)
 
 
 @numba.njit(cache=True, nogil=True)

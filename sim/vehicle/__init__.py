@@ -4,8 +4,8 @@ Build one with :func:`create_vehicle` (a pymavlink connection string) or from it
 (:class:`Autopilot` over a :class:`VehicleLink` and a clock) in tests.
 """
 
+from mission.clock import Clock, FakeClock, MonotonicClock
 from sim.vehicle.autopilot import Autopilot, VehicleConfig
-from sim.vehicle.clock import Clock, ManualClock, MonotonicClock
 from sim.vehicle.link import LinkConfig, MemoryTransport, VehicleLink, connect
 from sim.vehicle.mission_server import MissionServer, MissionServerConfig, Result, Step
 from sim.vehicle.modes import FlightMode
@@ -13,9 +13,9 @@ from sim.vehicle.modes import FlightMode
 __all__ = [
     "Autopilot",
     "Clock",
+    "FakeClock",
     "FlightMode",
     "LinkConfig",
-    "ManualClock",
     "MemoryTransport",
     "MissionServer",
     "MissionServerConfig",

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mission import FencePlan, LocalFrame, MissionItem, MissionType
+from mission.clock import Clock
 from sim.vehicle import commands, telemetry
 from sim.vehicle.avoidance import route
-from sim.vehicle.clock import Clock
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
 from sim.vehicle.kinematics import Limits, State, step
 from sim.vehicle.link import VehicleLink, mavlink

@@ -9,10 +9,6 @@ record everything to a tlog. The transport is any pymavlink connection string
 
 from __future__ import annotations
 
-import os
-
-os.environ["MAVLINK20"] = "1"  # before pymavlink is imported: start in MAVLink 2
-
 import heapq
 import itertools
 import struct
@@ -22,10 +18,9 @@ from dataclasses import dataclass
 from typing import BinaryIO, Protocol
 
 import numpy as np
-from pymavlink import mavutil
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sim.vehicle.clock import Clock
+from mission.clock import Clock
+from mission.wire import mavlink, mavutil
 
 __all__ = [
     "LinkConfig",

@@ -33,8 +33,8 @@ from mission import (
     check_item,
     check_items,
 )
-from mission.validation import POSITIONAL_COMMANDS
-from sim.vehicle.clock import Clock
+from mission.clock import Clock
+from mission.wire import item_from_message, item_message
 from sim.vehicle.link import Sender, mavlink
 
 __all__ = [
@@ -109,53 +109,6 @@ def validate_plan(mission_type: MissionType, items: list[MissionItem]) -> None:
         FencePlan.from_items(items, source="fence upload")
     else:
         check_items(items, source=f"{mission_type.name.lower()} upload")
-
-
-def item_from_message(msg: mavlink.MAVLink_message) -> MissionItem:
-    """A MissionItem from ``MISSION_ITEM_INT`` or the legacy float ``MISSION_ITEM``."""
-    x, y = msg.x, msg.y
-    if msg.get_type() == "MISSION_ITEM":
-        positional = msg.command in POSITIONAL_COMMANDS
-        x, y = (round(x * 1e7), round(y * 1e7)) if positional else (int(x), int(y))
-    return MissionItem(
-        seq=msg.seq,
-        command=msg.command,
-        frame=msg.frame,
-        current=msg.current,
-        autocontinue=msg.autocontinue,
-        param1=msg.param1,
-        param2=msg.param2,
-        param3=msg.param3,
-        param4=msg.param4,
-        x=int(x),
-        y=int(y),
-        z=float(msg.z),
-        mission_type=msg.mission_type,
-    )
-
-
-def item_message(
-    item: MissionItem, partner: tuple[int, int], *, as_int: bool = True
-) -> mavlink.MAVLink_message:
-    common = (
-        item.seq,
-        item.frame,
-        item.command,
-        item.current,
-        item.autocontinue,
-        item.param1,
-        item.param2,
-        item.param3,
-        item.param4,
-    )
-    if as_int:
-        return mavlink.MAVLink_mission_item_int_message(
-            partner[0], partner[1], *common, item.x, item.y, item.z, item.mission_type
-        )
-    x, y = (item.lat_deg, item.lon_deg) if item.command in POSITIONAL_COMMANDS else (item.x, item.y)
-    return mavlink.MAVLink_mission_item_message(
-        partner[0], partner[1], *common, x, y, item.z, item.mission_type
-    )
 
 
 class MissionServer:
@@ -325,7 +278,7 @@ class MissionServer:
             self._ack(partner, MissionResult.INVALID_SEQUENCE, mission_type)
             return
         self.send(
-            item_message(items[msg.seq], partner, as_int=msg.get_type() == "MISSION_REQUEST_INT")
+            item_message(items[msg.seq], *partner, as_int=msg.get_type() == "MISSION_REQUEST_INT")
         )
 
     def _on_ack(self, msg: mavlink.MAVLink_message, partner: tuple[int, int]) -> None:

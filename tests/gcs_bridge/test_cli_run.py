@@ -72,7 +72,14 @@ def test_run_writes_summary_timeline_maps_and_a_picture(tmp_path, capsys):
     assert (out / "timeline.png").stat().st_size > 10_000
 
 
-def test_the_same_run_twice_gives_the_same_timeline(tmp_path):
+def _without_timing(path):
+    with path.open() as f:
+        return [
+            {k: v for k, v in row.items() if not k.endswith("_time_s")} for row in csv.DictReader(f)
+        ]
+
+
+def test_the_same_run_twice_gives_the_same_timeline_and_decisions(tmp_path):
     for name in ("a", "b"):
         main(
             [
@@ -84,11 +91,14 @@ def test_the_same_run_twice_gives_the_same_timeline(tmp_path):
                 "--seed",
                 "11",
                 "--minutes",
-                "30",
+                "22",
+                "--iterations",
+                "60",
                 "--out",
                 str(tmp_path / name),
                 "--no-progress",
             ]
         )
-    a = (tmp_path / "a" / "timeline.csv").read_text()
-    assert a == (tmp_path / "b" / "timeline.csv").read_text()
+    a = _without_timing(tmp_path / "a" / "timeline.csv")
+    assert a == _without_timing(tmp_path / "b" / "timeline.csv")
+    assert any(row["suppression_action"] for row in a)  # the default planners decided

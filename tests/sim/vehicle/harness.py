@@ -6,8 +6,8 @@ import time
 
 from sim.vehicle import (
     Autopilot,
+    FakeClock,
     LinkConfig,
-    ManualClock,
     MemoryTransport,
     VehicleConfig,
     VehicleLink,
@@ -26,7 +26,7 @@ class Harness:
         gcs_key: bytes | None = None,
     ) -> None:
         config = config or VehicleConfig()
-        self.clock = ManualClock()
+        self.clock = FakeClock(1000.0)
         self.transport = MemoryTransport()
         self.link = VehicleLink(self.transport, self.clock, link or LinkConfig(sysid=config.sysid))
         self.ap = Autopilot(config, self.link, self.clock)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from mission import FencePlan, IncidentFrame, MissionResult, airspace_mission, operating_area
 from mission.items import MissionItem
-from sim.vehicle import ManualClock, MissionServer, MissionServerConfig, Result
+from mission.wire import item_message
+from sim.vehicle import FakeClock, MissionServer, MissionServerConfig, Result
 from sim.vehicle.link import mavlink as M
-from sim.vehicle.mission_server import item_message
 
 from .harness import Harness
 
@@ -20,7 +20,7 @@ class Wire:
     """A MissionServer with a manual clock and a list as its sender; messages get GCS headers."""
 
     def __init__(self, config: MissionServerConfig | None = None) -> None:
-        self.clock = ManualClock()
+        self.clock = FakeClock(1000.0)
         self.sent: list[M.MAVLink_message] = []
         self.server = MissionServer(
             1, 1, self.sent.append, self.clock, config or MissionServerConfig()
@@ -36,7 +36,7 @@ class Wire:
         self.feed(M.MAVLink_mission_count_message(1, 1, n, mission_type))
 
     def item(self, item: MissionItem) -> None:
-        self.feed(item_message(item, (1, 1)))
+        self.feed(item_message(item, 1, 1))
 
     def last(self) -> M.MAVLink_message:
         return self.sent[-1]
@@ -178,7 +178,7 @@ def test_fence_with_too_few_vertices_is_rejected_at_the_end():
     good = FencePlan((operating_area(INCIDENT),)).to_items()
     w.count(3, 1)
     for it in good[:3]:
-        w.feed(item_message(it, (1, 1)))
+        w.feed(item_message(it, 1, 1))
     assert w.last().get_type() == "MISSION_ACK"
     assert w.last().type == MissionResult.INVALID_PARAM1
     assert w.server.plans[1] == ()
