@@ -15,13 +15,16 @@ its spec only, never on the backend, the worker count or the order.
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import socket
+import subprocess
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -209,10 +212,51 @@ def run_sweep(
             for outcome in backend.map_unordered(fn, pending):
                 store.append(outcome)
                 bar.advance(task)
-    return SweepReport(
+    report = SweepReport(
         total=len(specs),
         skipped=len(specs) - len(pending),
         ran=len(pending),
         wall_s=time.perf_counter() - started,
         workers=backend.workers,
     )
+    _log_session(Path(out), report, type(backend).__name__)
+    return report
+
+
+def _code_version() -> dict[str, Any]:
+    """The package version and, in a git checkout, the commit and whether sim/planners differ."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        info: dict[str, Any] = {"version": version("wildfire-teaming")}
+    except PackageNotFoundError:
+        info = {"version": None}
+    root = Path(__file__).resolve().parents[2]
+    try:
+        git = ["git", "-C", str(root)]
+        commit = subprocess.run(
+            [*git, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            [*git, "status", "--porcelain", "--", "sim", "planners"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout
+        info.update(commit=commit, sim_planners_modified=bool(dirty.strip()))
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return info
+
+
+def _log_session(out: Path, report: SweepReport, backend: str) -> None:
+    """Append one line per invocation to sweeps.jsonl: what ran, how long, on which code."""
+    line = {
+        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+        "backend": backend,
+        **asdict(report),
+        "code": _code_version(),
+    }
+    with (out / "sweeps.jsonl").open("a") as f:
+        f.write(json.dumps(line) + "\n")

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import builtins
+import json
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,12 @@ def test_experiment_writes_results_tables_and_figures(tmp_path: Path, capsys) ->
         assert (out / name).stat().st_size > 0, name
     assert "| 1 | No policy (drones hold, no drops) |" in (out / "tables.md").read_text()
     assert "2 episodes run, 0 already done" in capsys.readouterr().out
+    session = json.loads((out / "sweeps.jsonl").read_text().splitlines()[-1])
+    assert (session["ran"], session["backend"], session["code"]["version"]) == (
+        2,
+        "Serial",
+        "0.1.0",
+    )
 
 
 @pytest.mark.parametrize(
