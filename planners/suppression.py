@@ -140,6 +140,8 @@ class SuppressionModel:
             self._actions.append(action_ids(cells, scenario))
         self._q_crops: dict[Bounds, np.ndarray] = {}
         self._cell_cache: dict[tuple[Drop, Bounds], tuple[np.ndarray, np.ndarray]] = {}
+        self._crops: dict[tuple[int, int, Bounds], FireState] = {}
+        self._suppressions: dict[tuple[Any, ...], Suppression] = {}
 
     def _cells(self, drop: Drop, bounds: Bounds) -> tuple[np.ndarray, np.ndarray]:
         key = (drop, bounds)
@@ -187,16 +189,16 @@ class SuppressionModel:
         ro = cfg.rollout_depth
         if cfg.reward == "gdm":
             bounds: Bounds = (0, sc.rows, 0, sc.cols)
-            start = self._crop(self.futures[d][j], bounds, stamped, rng)
+            start = self._crop(d, j, bounds, stamped, rng)
             after = self._roll(start, bounds, (*now, drop), rng)
             return -float(np.sum(sc.resources * after.burning))
         half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
         inner = _window(drop, half, sc.shape)
         if cfg.reward == "immediate":
-            start = self._crop(self.futures[d][j], inner, stamped, rng)
+            start = self._crop(d, j, inner, stamped, rng)
             return self._put_out(start, inner, drop, rng)
         outer = _window(drop, half + ro, sc.shape)
-        start = self._crop(self.futures[d][j], outer, stamped, rng)
+        start = self._crop(d, j, outer, stamped, rng)
         r0, r1, c0, c1 = inner
         o0, o2 = outer[0], outer[2]
         local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
@@ -215,16 +217,25 @@ class SuppressionModel:
 
     def _crop(
         self,
-        state: FireState,
+        d: int,
+        j: int,
         bounds: Bounds,
         stamped: tuple[Drop, ...],
         rng: np.random.Generator,
     ) -> FireState:
-        """One sampled future in a window, earlier drops stamped on it (partial cells sampled)."""
+        """Future ``j`` of drop ``d`` in a window, earlier drops stamped on it (partial
+        cells sampled). Unstamped crops are cached: propagation copies its input."""
         r0, r1, c0, c1 = bounds
-        burning = state.burning[r0:r1, c0:c1].copy()
-        fuel = state.fuel[r0:r1, c0:c1].copy()
-        ignited = state.ignited[r0:r1, c0:c1].copy()
+        key = (d, j, bounds)
+        if not stamped and key in self._crops:
+            return self._crops[key]
+        state = self.futures[d]
+        burning = state.burning[j, r0:r1, c0:c1].copy()
+        fuel = state.fuel[j, r0:r1, c0:c1].copy()
+        ignited = state.ignited[j, r0:r1, c0:c1].copy()
+        if not stamped:
+            self._crops[key] = FireState(burning, fuel, ignited)
+            return self._crops[key]
         spec = self.scenario.suppression
         for drop in stamped:
             full, partial = self._cells(drop, bounds)
@@ -245,16 +256,20 @@ class SuppressionModel:
         reference_drops: tuple[Drop, ...] | None = None,
     ) -> FireState:
         """RO minutes in the window; with ``reference_drops`` map 0 gets only those drops."""
-        delta, beta = self._suppression(bounds, drops)
-        if reference_drops is not None:
-            d0, b0 = self._suppression(bounds, reference_drops)
-            delta, beta = np.stack([d0, delta]), np.stack([b0, beta])
+        key = (bounds, drops, reference_drops)
+        suppression = self._suppressions.get(key)
+        if suppression is None:
+            delta, beta = self._suppression(bounds, drops)
+            if reference_drops is not None:
+                d0, b0 = self._suppression(bounds, reference_drops)
+                delta, beta = np.stack([d0, delta]), np.stack([b0, beta])
+            suppression = Suppression(delta, beta)
+            self._suppressions[key] = suppression
         q = self._q_crops.get(bounds)
         if q is None:
             q = np.ascontiguousarray(self.q[:, bounds[0] : bounds[1], bounds[2] : bounds[3]])
             self._q_crops[bounds] = q
-        return fire.propagate(start, q, self.alpha, self.config.rollout_depth, rng,
-                              Suppression(delta, beta))
+        return fire.propagate(start, q, self.alpha, self.config.rollout_depth, rng, suppression)
 
     def _suppression(
         self, bounds: Bounds, drops: tuple[Drop, ...]
