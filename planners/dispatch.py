@@ -82,4 +82,5 @@ class EarlyDispatch:
         )
         if fire:
             self.dispatched_t = view.t
-        return fire, {"dispatch_predicted_ring_m": round(predicted, 3), "dispatch": fire}
+        info = {"dispatch_predicted_ring_m": round(predicted, 3), "dispatch_recommended": fire}
+        return fire, info

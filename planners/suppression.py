@@ -347,6 +347,7 @@ class SuppressionPlanner:
         return drops, {
             "suppression_action": drops_label(drops, self.scenario),
             "suppression_iterations": iterations,
+            "suppression_depth": self.config.mcts.depth,
             "suppression_actions": model.n_actions,
             "suppression_q": round(q, 3),
             "suppression_time_s": round(self.clock() - start, 6),
