@@ -8,8 +8,8 @@ minute, is then made knowing the drops and so their axes of advance. Then the ru
 suppresses. Either planner may be absent: surveillance only, suppression only (with perfect
 information the belief is the truth), or joint. Early dispatch, when present, is asked first.
 
-Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas)
--> (joint action, info)``, a suppression planner ``plan(view, n_drops) -> (drops, info)``.
+Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas,
+aoa_t) -> (joint action, info)``, a suppression planner ``plan(view, n_drops) -> (drops, info)``.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ class SurveillancePlanning(Protocol):
         model: FireModel,
         t: int,
         aoas: Sequence[AOA] = (),
+        aoa_t: int | None = None,
     ) -> tuple[int, dict[str, Any]]: ...
 
 
@@ -60,6 +61,7 @@ class HierarchicalPlanner:
         self.suppression = suppression
         self.dispatch = dispatch
         self.dispatch_t: int | None = None
+        self.last_drops: tuple[Drop, ...] = ()
 
     def helicopters_at(self, view: View, t: int) -> int:
         tl = view.scenario.timeline
@@ -67,6 +69,23 @@ class HierarchicalPlanner:
         if self.dispatch_t is not None and t >= self.dispatch_t + tl.second_helicopter_delay_min:
             n += 1
         return n
+
+    def expected_drops(
+        self, view: View, planned: tuple[Drop, ...] | None
+    ) -> tuple[tuple[Drop, ...], int | None]:
+        """The drops whose axes the drones must clear, and the minute they are flown.
+
+        The drops just planned (or pending) for the next minute; before those are planned,
+        the last drops stand for the next ones (the paper lets the axis be inferred), so a
+        search that reaches the drop minute starts clearing the axis early.
+        """
+        if planned is not None:
+            return planned, view.t + 1
+        if view.drop_is_next_minute and view.pending_drops:
+            return view.pending_drops, view.t + 1
+        if self.last_drops and view.next_drop_t is not None and view.next_drop_t > view.t:
+            return self.last_drops, view.next_drop_t
+        return (), None
 
     def decide(self, view: View) -> Decision:
         info: dict[str, Any] = {}
@@ -82,14 +101,14 @@ class HierarchicalPlanner:
             if n:
                 drops, extra = self.suppression.plan(view, n)
                 info.update(extra)
-        # the drops of the next minute, whose axes the drones' next cells must keep clear of
-        planned = drops if drops is not None else (
-            view.pending_drops if view.drop_is_next_minute else ())
+        if drops:
+            self.last_drops = drops
+        planned, flown_t = self.expected_drops(view, drops)
         moves = None
         if self.surveillance is not None and view.drones is not None:
             aoas = [axis_of_advance(d, view.scenario) for d in planned]
             moves, extra = self.surveillance.plan(
-                view.belief, view.drones, view.model, view.t, aoas
+                view.belief, view.drones, view.model, view.t, aoas, flown_t
             )
             info.update(extra)
         return Decision(moves=moves, drops=drops, dispatch=dispatch, info=info)

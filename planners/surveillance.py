@@ -9,7 +9,8 @@ drone would leave the airspace or both would share a cell. The reward of arrivin
 
 - ``P_u = tau2`` when the drones are within D_u (``airspace.separation_m``, 3-D) of each other;
 - ``P_m = tau3`` when either drone is within D_m (``airspace.keepout_m``) of a helicopter's
-  axis of advance, measured in 2-D at any altitude;
+  axis of advance, measured in 2-D at any altitude, at the depth of the minute the axis is
+  flown (or at every depth when that minute is not given);
 - ``P_i = tau4 * (d1 + d2)``, d the horizontal distance (m) of each drone to the fire origin.
 
 V_d is the value map at depth d, computed once per decision and shared by every iteration
@@ -164,11 +165,13 @@ class SurveillanceModel:
         values: np.ndarray,
         aoas: Sequence[AOA] = (),
         cache: dict[Any, np.ndarray] | None = None,
+        aoa_depth: int | None = None,
     ) -> None:
         self.scenario = scenario
         self.config = config
         self.values = values
         self.aoas = tuple(aoas)
+        self.aoa_depth = aoa_depth  # the depth at which the axes are flown; None: every depth
         # valid actions and pictures depend only on cells: one cache may serve many decisions
         self._cache = {} if cache is None else cache
 
@@ -198,7 +201,8 @@ class SurveillanceModel:
         seen = np.concatenate([state.seen, first])
         observed = _expected_capture(value, first, state.seen)
         observed += _expected_capture(value, second, seen)
-        reward = self.config.tau1 * observed - self.penalties(q1, q2)
+        flown = self.aoa_depth is None or self.aoa_depth == state.depth + 1
+        reward = self.config.tau1 * observed - self.penalties(q1, q2, flown)
         nxt = SurveillanceState(state.depth + 1, (q1, q2), np.concatenate([seen, second]))
         return nxt, reward
 
@@ -216,12 +220,13 @@ class SurveillanceModel:
             self._cache[key] = out
         return out
 
-    def penalties(self, q1: Position, q2: Position) -> float:
-        """P_u + P_m + P_i of the drones at ``q1``, ``q2``."""
+    def penalties(self, q1: Position, q2: Position, flown: bool = True) -> float:
+        """P_u + P_m + P_i of the drones at ``q1``, ``q2`` (P_m only if the axes are flown)."""
         sc, cfg = self.scenario, self.config
         spec = sc.airspace
         p = cfg.tau2 if distance_m(q1, q2, spec.cell_m) <= spec.separation_m else 0.0
-        if any(distance_to_aoa_m(q, a, sc) <= spec.keepout_m for a in self.aoas for q in (q1, q2)):
+        near = (distance_to_aoa_m(q, a, sc) <= spec.keepout_m for a in self.aoas for q in (q1, q2))
+        if flown and any(near):
             p += cfg.tau3
         origin = sc.fire_origin
         for q in (q1, q2):
@@ -263,7 +268,7 @@ def _multiply_windows(out, windows, r0, r1, c0, c1):
 
 
 class SurveillancePlanner:
-    """Plans the drones' next joint move each minute: ``plan(view, aoas) -> (action, info)``."""
+    """Plans the drones' next joint move each minute: ``plan(...) -> (action, info)``."""
 
     def __init__(
         self,
@@ -297,13 +302,19 @@ class SurveillancePlanner:
         model: FireModel,
         t: int,
         aoas: Sequence[AOA] = (),
+        aoa_t: int | None = None,
     ) -> tuple[int, dict[str, Any]]:
+        """The next joint move; ``aoas`` are flown at minute ``aoa_t`` (None: at every minute
+        of the search, as the paper's planner is told the axis of advance)."""
         cfg = self.config
         start = self.clock()
         n_root = len(valid_joint_actions(*drones, self.scenario.airspace)) or N_JOINT
         depth = self.depth_for(n_root)
         values = value_maps(belief, model, t, depth, cfg.reward, cfg.belief_samples, self.rng)
-        problem = SurveillanceModel(self.scenario, cfg, values, aoas, self._cache)
+        aoa_depth = None if aoa_t is None else aoa_t - t
+        if aoa_depth is not None and not 1 <= aoa_depth <= depth:
+            aoas = ()  # flown outside this search's horizon
+        problem = SurveillanceModel(self.scenario, cfg, values, aoas, self._cache, aoa_depth)
         mcts_cfg = _with_depth(cfg.mcts, depth, self.clock() - start)
         search = MCTS(problem, mcts_cfg, self.rng, clock=self.clock)
         action, info = search.search(problem.root(drones))

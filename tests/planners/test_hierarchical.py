@@ -20,8 +20,8 @@ class FakeSurveillance:
     def __init__(self, log):
         self.log = log
 
-    def plan(self, belief, drones, model, t, aoas=()):
-        self.log.calls.append(("survey", t, tuple(aoas)))
+    def plan(self, belief, drones, model, t, aoas=(), aoa_t=None):
+        self.log.calls.append(("survey", t, tuple(aoas), aoa_t))
         return 48, {"surveillance_action": "hover,hover"}  # hover, hover
 
 
@@ -51,11 +51,13 @@ def test_suppression_is_planned_the_minute_before_a_drop_and_surveillance_knows_
     assert [c[1] for c in suppress] == [14, 19, 24]  # drops at 15, 20, 25
     i = log.calls.index(("suppress", 14, 1))
     survey = log.calls[i + 1]
-    assert survey[:2] == ("survey", 14)
-    assert survey[2] == (axis_of_advance(Drop(50, 50, 1), case1),)
-    # only the minute before a drop places drones for it
-    assert next(c for c in log.calls if c[:2] == ("survey", 15))[2] == ()
-    assert next(c for c in log.calls if c[:2] == ("survey", 13))[2] == ()
+    aoa = (axis_of_advance(Drop(50, 50, 1), case1),)
+    assert survey == ("survey", 14, aoa, 15)
+    by_t = {c[1]: c[2:] for c in log.calls if c[0] == "survey"}
+    assert by_t[13] == ((), None)  # nothing planned yet, nothing to infer from
+    assert by_t[15] == ((), None)  # the drop minute places drones for minute 16
+    # before the next plan, the last drop stands for the next one, flown at minute 20
+    assert by_t[17] == (aoa, 20)
     surveys = [c[1] for c in log.calls if c[0] == "survey"]
     assert surveys == list(range(case1.timeline.drones_on_station_min, 26))
     assert result.summary["drops"] == 3

@@ -69,6 +69,18 @@ def test_keepout_penalty_uses_the_2d_distance_to_the_aoa_segment_at_any_altitude
     assert m.penalties((7, 1, 6), far) == 0.0  # 49 m
 
 
+def test_keepout_penalty_applies_only_at_the_depth_the_axis_is_flown(scenario):
+    aoa = ((50.0, 0.0), (50.0, 40.0))
+    m = SurveillanceModel(scenario, SurveillanceConfig(tau4=0.0), np.zeros((3, *scenario.shape)),
+                          [aoa], aoa_depth=2)
+    inside = m.root(((5, 2, 3), (0, 9, 0)))
+    rng = np.random.default_rng(0)
+    s1, r1 = m.step(inside, joint_index(HOVER, HOVER), rng)
+    _, r2 = m.step(s1, joint_index(HOVER, HOVER), rng)
+    assert r1 == 0.0
+    assert r2 == pytest.approx(-200.0)
+
+
 def test_origin_penalty_grows_with_horizontal_distance_only(scenario):
     m = model(scenario, tau2=0.0, tau3=1.0)
     origin = scenario.fire_origin
