@@ -18,7 +18,14 @@ from planners.experiments.spec import EXPERIMENTS, METHODS
 from planners.experiments.stats import beats, mean_ci
 from sim.metrics import STATUSES
 
-__all__ = ["bold_methods", "format_cell", "metric_table", "status_table", "write_tables"]
+__all__ = [
+    "bold_methods",
+    "dispatch_table",
+    "format_cell",
+    "metric_table",
+    "status_table",
+    "write_tables",
+]
 
 ALPHA = 0.05
 
@@ -102,6 +109,27 @@ def status_table(data: SweepData) -> str:
     return "\n".join(lines)
 
 
+def dispatch_table(data: SweepData) -> str:
+    """Per early-dispatch method and spread: 'k/n runs, t = mean minute of the call'."""
+    spreads = data.spreads
+    lines = [
+        _row(["Case", "Method", *(s.capitalize() for s in spreads)]),
+        _row(["---"] * (2 + len(spreads))),
+    ]
+    for case in data.cases:
+        for m in (m for m in data.methods if METHODS[m].early_dispatch):
+            cells = []
+            for s in spreads:
+                rows = data.select(case, s, m)
+                calls = [
+                    float(r["early_dispatch_t_min"]) for r in rows if r["early_dispatch_t_min"]
+                ]
+                when = f", t = {np.mean(calls):.0f} min" if calls else ""
+                cells.append(f"{len(calls)}/{len(rows)}{when}")
+            lines.append(_row([str(case), METHODS[m].label, *cells]))
+    return "\n".join(lines)
+
+
 def _runs_note(data: SweepData) -> str:
     counts = sorted(
         {len(data.select(c, s, m)) for c in data.cases for s in data.spreads for m in data.methods}
@@ -154,6 +182,14 @@ def write_tables(data: SweepData, folder: Path) -> Path:
             parts += ["", f"## {title}", "", metric_table(data, metric, True)]
     if data.experiment == "dispatch":
         parts += ["", "## Resources destroyed", "", metric_table(data, "resources_destroyed", True)]
+    if any(r["early_dispatch"] == "true" for r in data.rows):
+        parts += [
+            "",
+            "## Early dispatch calls (runs that called the second helicopter, "
+            "mean minute of the call)",
+            "",
+            dispatch_table(data),
+        ]
     path = Path(folder) / "tables.md"
     path.write_text("\n".join(parts) + "\n")
     return path

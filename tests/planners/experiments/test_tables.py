@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 
 from planners.experiments.report import SweepData
-from planners.experiments.tables import bold_methods, format_cell, metric_table
+from planners.experiments.tables import bold_methods, dispatch_table, format_cell, metric_table
 
 rng = np.random.default_rng(7)
 BASELINES = ("firefighting", "immediate")
@@ -82,3 +82,12 @@ def test_table_layout_and_bold_in_the_papers_shape() -> None:
     ldm, gdm = lines[6], lines[7]
     assert ldm.count("**") == 4  # bold at both spreads
     assert "**" not in gdm
+
+
+def test_dispatch_table_counts_calls_and_their_mean_minute() -> None:
+    rows = [
+        {**_row("ldm-ed", "rapid", r, 10.0), "early_dispatch": "true", "early_dispatch_t_min": t}
+        for r, t in enumerate(["30", "", "40"])
+    ]
+    table = dispatch_table(SweepData("dispatch", rows))
+    assert table.splitlines()[-1].endswith("| 2/3, t = 35 min |")
