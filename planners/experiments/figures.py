@@ -140,7 +140,8 @@ def _status(data: SweepData, path: Path) -> Path:
             ax.set_ylim(0, 100)
             ax.set_ylabel("% of runs")
             ax.set_title(f"Case {case}, {spread}")
-    axes[0, 0].legend(fontsize="x-small")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(STATUSES))
     fig.savefig(path, dpi=110)
     return path
 
