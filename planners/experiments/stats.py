@@ -58,7 +58,8 @@ def welch(a: Sequence[float], b: Sequence[float]) -> Welch:
             float(np.copysign(np.inf, diff)) if diff else 0.0, np.nan, 0.0 if diff else 1.0
         )
     t = diff / float(np.sqrt(se2))
-    df = float(se2**2 / (vx**2 / (len(x) - 1) + vy**2 / (len(y) - 1)))
+    wx, wy = vx / se2, vy / se2  # shares of the variance: no underflow on tiny variances
+    df = float(1.0 / (wx**2 / (len(x) - 1) + wy**2 / (len(y) - 1)))
     p = float(2.0 * sps.t.sf(abs(t), df))
     return Welch(t, df, p)
 
