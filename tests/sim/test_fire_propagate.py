@@ -26,5 +26,7 @@ def test_propagate_matches_repeated_steps_with_suppression_in_the_first_minute()
     np.testing.assert_array_equal(got.ignited, expected.ignited)
     batch = fire.propagate(state.batch(3), q, 1, 8, np.random.default_rng(5), sup)
     assert batch.burning.shape == (3, *sc.shape)
-    assert state.burning.sum() == world.model.propagate(
-        world.ignition(), 0, 20, np.random.default_rng(0)).burning.sum()
+    assert (
+        state.burning.sum()
+        == world.model.propagate(world.ignition(), 0, 20, np.random.default_rng(0)).burning.sum()
+    )
