@@ -1,12 +1,14 @@
 """The hierarchical planner (the paper's Algorithm 1) as a :class:`sim.episode.Controller`.
 
-Every minute the surveillance planner moves the drones (k - 1 surveillance iterations per
-drop cycle). One minute before a drop (``View.drop_is_next_minute``) the suppression planner
-plans on that minute's belief B_{k-1}, one drop per helicopter on station at the drop
-minute; the surveillance plan of that same minute, which places the drones for the drop
-minute, is then made knowing the drops and so their axes of advance. Then the runner surveys and
-suppresses. Either planner may be absent: surveillance only, suppression only (with perfect
-information the belief is the truth), or joint. Early dispatch, when present, is asked first.
+Every minute the surveillance planner moves the drones. ``advisory_lead_min`` minutes before
+a drop (``View.suppression_due``; 2 by default, 1 is the paper's Algorithm 1 exactly) the
+suppression planner plans on that minute's belief, one drop per helicopter on station at the
+drop minute; the surveillance plans of that minute and of the minutes up to the drop, which
+place the drones for the drop minute, are made knowing the drops and so their axes of
+advance (two minutes let a drone on the axis clear a 30 m keep-out at 20 m a minute).
+Then the runner surveys and suppresses. Either planner may be absent: surveillance only,
+suppression only (with perfect information the belief is the truth), or joint. Early
+dispatch, when present, is asked first.
 
 Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas,
 aoa_t) -> (joint action, info)``, a suppression planner ``plan(view, n_drops) -> (drops, info)``.
@@ -75,16 +77,19 @@ class HierarchicalPlanner:
     ) -> tuple[tuple[Drop, ...], int | None]:
         """The drops whose axes the drones must clear, and the minute they are flown.
 
-        The drops just planned (or pending) for the next minute; before those are planned,
-        the last drops stand for the next ones (the paper lets the axis be inferred), so a
-        search that reaches the drop minute starts clearing the axis early.
+        The drops just planned (or pending) for the next drop minute; before those are
+        planned, the last drops stand for the next ones (the paper lets the axis be
+        inferred), so a search that reaches the drop minute starts clearing the axis early.
         """
+        flown = view.next_drop_t
+        if flown is None or flown <= view.t:  # a drop falls now: the drones are placed for it
+            return (), None
         if planned is not None:
-            return planned, view.t + 1
-        if view.drop_is_next_minute and view.pending_drops:
-            return view.pending_drops, view.t + 1
-        if self.last_drops and view.next_drop_t is not None and view.next_drop_t > view.t:
-            return self.last_drops, view.next_drop_t
+            return planned, flown
+        if view.pending_drops:
+            return view.pending_drops, flown
+        if self.last_drops:
+            return self.last_drops, flown
         return (), None
 
     def decide(self, view: View) -> Decision:
@@ -96,8 +101,9 @@ class HierarchicalPlanner:
             if dispatch:
                 self.dispatch_t = view.t
         drops: tuple[Drop, ...] | None = None
-        if self.suppression is not None and view.drop_is_next_minute:
-            n = self.helicopters_at(view, view.t + 1)
+        if self.suppression is not None and view.suppression_due:
+            assert view.next_drop_t is not None
+            n = self.helicopters_at(view, view.next_drop_t)
             if n:
                 drops, extra = self.suppression.plan(view, n)
                 info.update(extra)

@@ -28,7 +28,13 @@ def timeline(t: Fields) -> Timeline:
         helicopter_on_station_min=t.integer("helicopter_on_station_min", lo=0, hi=minutes),
         drop_every_min=t.integer("drop_every_min", lo=2, hi=minutes),
         second_helicopter_delay_min=t.integer("second_helicopter_delay_min", lo=0, hi=minutes),
+        advisory_lead_min=t.integer("advisory_lead_min", lo=1, hi=minutes),
     )
+    if timeline.advisory_lead_min >= timeline.drop_every_min:
+        raise t.error(
+            "advisory_lead_min",
+            f"must be shorter than the drop cycle drop_every_min ({timeline.drop_every_min})",
+        )
     return timeline
 
 

@@ -54,6 +54,12 @@ class View:
     def drop_is_next_minute(self) -> bool:
         return self.next_drop_t is not None and self.next_drop_t == self.t + 1
 
+    @property
+    def suppression_due(self) -> bool:
+        """True in the minute the next drop must be planned and advised (``advisory_lead_min``)."""
+        lead = self.scenario.timeline.advisory_lead_min
+        return self.next_drop_t is not None and self.next_drop_t - self.t == lead
+
 
 @dataclass(frozen=True)
 class Decision:

@@ -20,6 +20,7 @@ class Timeline:
     helicopter_on_station_min: int
     drop_every_min: int
     second_helicopter_delay_min: int
+    advisory_lead_min: int  # the drop is planned and advised this many minutes before it falls
 
     def is_drop_minute(self, t: int, on_station_min: int | None = None) -> bool:
         """True when a helicopter on station since ``on_station_min`` drops at minute ``t``."""

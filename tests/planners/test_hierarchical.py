@@ -43,18 +43,20 @@ class FakeDispatch:
         return view.t == self.at, {}
 
 
-def test_suppression_is_planned_the_minute_before_a_drop_and_surveillance_knows_its_aoa(case1):
+def test_suppression_is_planned_the_lead_before_a_drop_and_surveillance_knows_its_aoa(case1):
     log = Log()
     ctl = HierarchicalPlanner(FakeSurveillance(log), FakeSuppression(log))
     result = run_episode(case1, 0, ctl, minutes=26)
     suppress = [c for c in log.calls if c[0] == "suppress"]
-    assert [c[1] for c in suppress] == [14, 19, 24]  # drops at 15, 20, 25
-    i = log.calls.index(("suppress", 14, 1))
+    assert case1.timeline.advisory_lead_min == 2
+    assert [c[1] for c in suppress] == [13, 18, 23]  # drops at 15, 20, 25
+    i = log.calls.index(("suppress", 13, 1))
     survey = log.calls[i + 1]
     aoa = (axis_of_advance(Drop(50, 50, 1), case1),)
-    assert survey == ("survey", 14, aoa, 15)
+    assert survey == ("survey", 13, aoa, 15)
     by_t = {c[1]: c[2:] for c in log.calls if c[0] == "survey"}
-    assert by_t[13] == ((), None)  # nothing planned yet, nothing to infer from
+    assert by_t[12] == ((), None)  # nothing planned yet, nothing to infer from
+    assert by_t[14] == (aoa, 15)  # the advised drop, still to fall
     assert by_t[15] == ((), None)  # the drop minute places drones for minute 16
     # before the next plan, the last drop stands for the next one, flown at minute 20
     assert by_t[17] == (aoa, 20)
@@ -69,8 +71,8 @@ def test_dispatch_brings_two_drops_per_drop_minute_after_the_delay(case1):
     result = run_episode(case1, 0, ctl, minutes=41, perfect_information=True)
     suppress = [c for c in log.calls if c[0] == "suppress"]
     # second S-70 called at 20, on station at 30: two drops from the 30 drop on
-    assert suppress == [("suppress", 14, 1), ("suppress", 19, 1), ("suppress", 24, 1),
-                        ("suppress", 29, 2), ("suppress", 34, 2), ("suppress", 39, 2)]
+    assert suppress == [("suppress", 13, 1), ("suppress", 18, 1), ("suppress", 23, 1),
+                        ("suppress", 28, 2), ("suppress", 33, 2), ("suppress", 38, 2)]
     assert result.summary["early_dispatch_t_min"] == 20
     assert result.summary["drops"] == 3 * 1 + 3 * 2
     assert ("dispatch", 21) not in log.calls  # asked until it fires, then never again

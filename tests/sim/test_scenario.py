@@ -70,6 +70,7 @@ def test_a_users_file_only_states_what_differs(tmp_path):
             "aim point",
         ),  # a user's drop list replaces ours
         ("[timeline]\ndrop_every_min = 'often'\n", "timeline.drop_every_min", "integer"),
+        ("[timeline]\nadvisory_lead_min = 5\n", "timeline.advisory_lead_min", "shorter than"),
         ("grid = 3\n", "grid", "table"),
     ],
 )
