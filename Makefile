@@ -17,6 +17,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e '.[test]'
+	# MAVProxy is GPLv3: used only as an external program (mavproxy.py) in tests, never imported.
+	$(BIN)/pip install --quiet --no-deps mavproxy pyserial
 	touch $@ $(STAMP)
 
 # The main job. For now the fire world runs in-process (the MAVLink/Zenoh loopback comes later).
