@@ -22,7 +22,7 @@ from typing import Any, Protocol
 from sim.airspace import Position
 from sim.belief import Belief
 from sim.drops import Drop, axis_of_advance
-from sim.episode import Decision, View
+from sim.episode import Decision, View, helicopters_on_station
 from sim.world import FireModel
 
 __all__ = ["DispatchPlanner", "HierarchicalPlanner", "SuppressionPlanning", "SurveillancePlanning"]
@@ -66,11 +66,7 @@ class HierarchicalPlanner:
         self.last_drops: tuple[Drop, ...] = ()
 
     def helicopters_at(self, view: View, t: int) -> int:
-        tl = view.scenario.timeline
-        n = int(t >= tl.helicopter_on_station_min)
-        if self.dispatch_t is not None and t >= self.dispatch_t + tl.second_helicopter_delay_min:
-            n += 1
-        return n
+        return helicopters_on_station(view.scenario.timeline, t, self.dispatch_t)
 
     def expected_drops(
         self, view: View, planned: tuple[Drop, ...] | None

@@ -28,7 +28,7 @@ from sim.drops import Drop, axis_of_advance, suppression_for
 from sim.fire import FireState
 from sim.observation import observe, sample_points
 from sim.rng import generator
-from sim.scenario import Scenario
+from sim.scenario import Scenario, Timeline
 from sim.world import FireModel, World
 
 AOA = tuple[tuple[float, float], tuple[float, float]]
@@ -48,7 +48,6 @@ class View:
     ring_history: tuple[tuple[int, float], ...]  # (t, ring radius m of the belief) per drop
     pending_drops: tuple[Drop, ...]
     truth: FireState | None = None  # only under perfect information
-    rng_key: str = ""
 
     @property
     def drop_is_next_minute(self) -> bool:
@@ -74,6 +73,15 @@ class Decision:
     drops: tuple[Drop, ...] | None = None
     dispatch: bool = False
     info: Mapping[str, Any] = field(default_factory=dict)
+
+
+def helicopters_on_station(timeline: Timeline, t: int, dispatch_t: int | None) -> int:
+    """S-70s on station at minute ``t``: the first from its arrival, the second from
+    ``second_helicopter_delay_min`` after early dispatch called it at ``dispatch_t``."""
+    n = int(t >= timeline.helicopter_on_station_min)
+    if dispatch_t is not None and t >= dispatch_t + timeline.second_helicopter_delay_min:
+        n += 1
+    return n
 
 
 class Controller(Protocol):
@@ -140,15 +148,7 @@ class _Run:
         return self.world.scenario
 
     def helicopters(self, t: int) -> int:
-        tl = self.scenario.timeline
-        n = int(t >= tl.helicopter_on_station_min)
-        if self.dispatch_t is not None and t >= self.second_on_station():
-            n += 1
-        return n
-
-    def second_on_station(self) -> int:
-        assert self.dispatch_t is not None
-        return self.dispatch_t + self.scenario.timeline.second_helicopter_delay_min
+        return helicopters_on_station(self.scenario.timeline, t, self.dispatch_t)
 
     def next_drop(self, t: int) -> int | None:
         tl = self.scenario.timeline
@@ -181,7 +181,6 @@ class _Run:
             ring_history=tuple(self.belief_rings),
             pending_drops=self.pending,
             truth=self.truth if self.perfect_information else None,
-            rng_key=f"{self.scenario.key}/{self.world.seed}",
         )
 
     def minute(self, t: int) -> bool:
