@@ -102,3 +102,47 @@ def test_the_same_run_twice_gives_the_same_timeline_and_decisions(tmp_path):
     a = _without_timing(tmp_path / "a" / "timeline.csv")
     assert a == _without_timing(tmp_path / "b" / "timeline.csv")
     assert any(row["suppression_action"] for row in a)  # the default planners decided
+
+
+def test_a_run_stopped_midway_keeps_its_minutes_and_says_it_was_interrupted(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "gcs_bridge",
+            "run",
+            "--no-mavlink",
+            "--no-zenoh",
+            "--seed",
+            "2",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    timeline = out / "timeline.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if timeline.exists() and len(timeline.read_text().splitlines()) > 12:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    rows = _without_timing(timeline)
+    assert len(rows) >= 11
+    assert summary["minutes_done"] == len(rows)
+    with np.load(out / "maps.npz") as maps:
+        assert maps["fire"].shape[0] >= 10  # checkpointed every 10 minutes
