@@ -10,6 +10,13 @@ The step is compiled with numba and touches only the bounding box of the burning
 (plus one cell), drawing a uniform number only for cells that can change: cells far from
 the fire cannot, so a small fire on a large grid costs little. States carry a leading batch
 dimension when the planners propagate many copies at once.
+
+A step has a deterministic half (:func:`_prepare_map`: burn-outs, fuel, and the list of
+cells with their chance of burning next minute) and a random half (:func:`_apply`: cell c
+burns iff its uniform u[c] < its chance). :func:`step` draws all the uniforms of all maps
+with one ``rng.random(n)`` outside the compiled code (handing a Generator to numba costs
+about 7 us a call); :func:`propagate` draws them one by one inside it, in the same order, so
+both give the same result for the same generator.
 """
 
 from __future__ import annotations
@@ -18,8 +25,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-
-from sim.kernels import OFFSETS
 
 __all__ = ["FireState", "Suppression", "propagate", "step"]
 
@@ -106,49 +111,141 @@ def step(
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
     out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
     has_delta = suppression is not None
-    _step_kernel(burning, fuel, q, int(alpha), delta, has_delta, rng, out_b, out_f, out_i)
+    n, cells, probs = _prepare(burning, fuel, q, int(alpha), delta, has_delta, out_b, out_f)
+    _apply(n, cells, probs, rng.random(n), out_b, out_i)
     if has_delta:
         out_f = np.maximum(out_f - beta, 0).astype(np.int16)
     return _unbatched(single, out_b, out_f, out_i)
 
 
 @numba.njit(cache=True, nogil=True)
-def _step_kernel(burning, fuel, q, alpha, delta, has_delta, rng, out_b, out_f, out_i):
+def _prepare(burning, fuel, q, alpha, delta, has_delta, out_b, out_f):
+    """Every map's cells to draw for, listed map after map: (n, cells, probs)."""
     nmaps, rows, cols = burning.shape
-    offsets = OFFSETS
+    cells = np.empty((nmaps * rows * cols, 3), np.int32)
+    probs = np.empty(nmaps * rows * cols)
+    n = 0
     for b in range(nmaps):
-        rmin, rmax, cmin, cmax = rows, -1, cols, -1
-        for i in range(rows):
-            for j in range(cols):
-                if burning[b, i, j]:
-                    rmin = min(rmin, i)
-                    rmax = max(rmax, i)
-                    cmin = min(cmin, j)
-                    cmax = max(cmax, j)
-        if rmax < 0:
-            continue
-        for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
-            for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
-                f = fuel[b, i, j]
-                if f <= 0:
+        rmin, rmax, cmin, cmax = _bbox(burning, b)
+        n = _prepare_map(
+            burning,
+            fuel,
+            q,
+            alpha,
+            delta,
+            has_delta,
+            out_b,
+            out_f,
+            b,
+            rmin,
+            rmax,
+            cmin,
+            cmax,
+            cells,
+            probs,
+            n,
+        )
+    return n, cells, probs
+
+
+@numba.njit(cache=True, nogil=True)
+def _bbox(burning, b):
+    """(rmin, rmax, cmin, cmax) of map ``b``'s burning cells; rmax = -1 when none burns."""
+    rows, cols = burning.shape[1], burning.shape[2]
+    rmin, rmax, cmin, cmax = rows, -1, cols, -1
+    for i in range(rows):
+        for j in range(cols):
+            if burning[b, i, j]:
+                rmin = min(rmin, i)
+                rmax = max(rmax, i)
+                cmin = min(cmin, j)
+                cmax = max(cmax, j)
+    return rmin, rmax, cmin, cmax
+
+
+@numba.njit(cache=True, nogil=True)
+def _prepare_map(
+    burning,
+    fuel,
+    q,
+    alpha,
+    delta,
+    has_delta,
+    out_b,
+    out_f,
+    b,
+    rmin,
+    rmax,
+    cmin,
+    cmax,
+    cells,
+    probs,
+    n,
+):
+    """The deterministic half of a step on map ``b``; returns the new length of the list.
+
+    Writes burn-outs and fuel use into ``out_*`` (copies of the inputs) and appends to
+    ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that burn next
+    minute iff their uniform draw is below their prob. Only a box holding every burning
+    cell (rows rmin..rmax, columns cmin..cmax), plus one cell around, is visited: a
+    non-burning cell is listed only when a neighbour burns, a burning one only when
+    delta < 1 (a suppression minute).
+    """
+    rows, cols = burning.shape[1], burning.shape[2]
+    for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
+        for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
+            f = fuel[b, i, j]
+            if f <= 0:
+                out_b[b, i, j] = False  # no fuel: burned out (F_t = 0) or never burns
+                continue
+            d = delta[b, i, j] if has_delta else 1.0
+            if burning[b, i, j]:
+                out_f[b, i, j] = max(f - alpha, 0)
+                if d <= 0.0:
                     out_b[b, i, j] = False
-                    continue
-                d = delta[b, i, j] if has_delta else 1.0
-                if burning[b, i, j]:
-                    out_f[b, i, j] = max(f - alpha, 0)
-                    if d < 1.0:
-                        out_b[b, i, j] = d > 0.0 and rng.random() < d
-                    continue
-                prod = 1.0
-                for k in range(8):
-                    ni = i + offsets[k, 0]
-                    nj = j + offsets[k, 1]
-                    if 0 <= ni < rows and 0 <= nj < cols and burning[b, ni, nj]:
-                        prod *= q[k, i, j]
-                p = d * (1.0 - prod)
-                if p > 0.0 and rng.random() < p:
-                    out_b[b, i, j] = True
-                    out_i[b, i, j] = True
+                elif d < 1.0:
+                    cells[n, 0], cells[n, 1], cells[n, 2] = b, i, j
+                    probs[n] = d
+                    n += 1
+                continue
+            # the 8 neighbours in the order of OFFSETS, unrolled
+            left, right = j > 0, j < cols - 1
+            prod = 1.0
+            if i > 0:
+                if left and burning[b, i - 1, j - 1]:
+                    prod *= q[0, i, j]
+                if burning[b, i - 1, j]:
+                    prod *= q[1, i, j]
+                if right and burning[b, i - 1, j + 1]:
+                    prod *= q[2, i, j]
+            if left and burning[b, i, j - 1]:
+                prod *= q[3, i, j]
+            if right and burning[b, i, j + 1]:
+                prod *= q[4, i, j]
+            if i < rows - 1:
+                if left and burning[b, i + 1, j - 1]:
+                    prod *= q[5, i, j]
+                if burning[b, i + 1, j]:
+                    prod *= q[6, i, j]
+                if right and burning[b, i + 1, j + 1]:
+                    prod *= q[7, i, j]
+            p = d * (1.0 - prod)
+            if p > 0.0:
+                cells[n, 0], cells[n, 1], cells[n, 2] = b, i, j
+                probs[n] = p
+                n += 1
+    return n
+
+
+@numba.njit(cache=True, nogil=True)
+def _apply(n, cells, probs, u, out_b, out_i):
+    """The random half of a step: cell c burns iff ``u[c] < probs[c]``."""
+    for c in range(n):
+        b, i, j = cells[c, 0], cells[c, 1], cells[c, 2]
+        burns = u[c] < probs[c]
+        out_b[b, i, j] = burns
+        if burns:
+            out_i[b, i, j] = True
 
 
 def propagate(
@@ -173,11 +270,37 @@ def propagate(
 
 @numba.njit(cache=True, nogil=True)
 def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng):
+    nmaps, rows, cols = burning.shape
+    cells = np.empty((rows * cols, 3), np.int32)
+    probs = np.empty(rows * cols)
+    u = np.empty(rows * cols)
     b, f, ig = burning.copy(), fuel.copy(), ignited.copy()
     for s in range(steps):
         out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
         first = has_delta and s == 0
-        _step_kernel(b, f, q, alpha, delta, first, rng, out_b, out_f, out_i)
+        for m in range(nmaps):  # map after map: the draws of step()'s single list
+            rmin, rmax, cmin, cmax = _bbox(b, m)
+            n = _prepare_map(
+                b,
+                f,
+                q,
+                alpha,
+                delta,
+                first,
+                out_b,
+                out_f,
+                m,
+                rmin,
+                rmax,
+                cmin,
+                cmax,
+                cells,
+                probs,
+                0,
+            )
+            for c in range(n):
+                u[c] = rng.random()
+            _apply(n, cells, probs, u, out_b, out_i)
         if first:
             out_f = np.maximum(out_f - beta, 0).astype(np.int16)
         b, f, ig = out_b, out_f, out_i
