@@ -89,8 +89,13 @@ def _batched(
         raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
     if suppression is None:
         return single, burning, fuel, ignited, np.ones((1, 1, 1)), np.zeros((1, 1, 1), np.int16)
-    delta = np.ascontiguousarray(np.broadcast_to(suppression.delta, burning.shape), np.float64)
-    beta = np.ascontiguousarray(np.broadcast_to(suppression.beta, burning.shape), np.int16)
+    # one (H, W) map for every map of the batch stays (1, H, W): the kernels broadcast it
+    delta = np.ascontiguousarray(suppression.delta, np.float64)
+    beta = np.ascontiguousarray(suppression.beta, np.int16)
+    if delta.ndim == 2:
+        delta, beta = delta[None], beta[None]
+    if delta.shape[1:] != burning.shape[1:] or delta.shape[0] not in (1, burning.shape[0]):
+        raise ValueError(f"suppression has shape {delta.shape}, expected {burning.shape}")
     return single, burning, fuel, ignited, delta, beta
 
 
@@ -192,13 +197,14 @@ def _prepare_map(
     delta < 1 (a suppression minute).
     """
     rows, cols = burning.shape[1], burning.shape[2]
+    db = b if delta.shape[0] > 1 else 0  # a single suppression map serves every map
     for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
         for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
             f = fuel[b, i, j]
             if f <= 0:
                 out_b[b, i, j] = False  # no fuel: burned out (F_t = 0) or never burns
                 continue
-            d = delta[b, i, j] if has_delta else 1.0
+            d = delta[db, i, j] if has_delta else 1.0
             if burning[b, i, j]:
                 out_f[b, i, j] = max(f - alpha, 0)
                 if d <= 0.0:
