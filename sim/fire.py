@@ -15,8 +15,8 @@ A step has a deterministic half (:func:`_prepare_map`: burn-outs, fuel, and the 
 cells with their chance of burning next minute) and a random half (:func:`_apply`: cell c
 burns iff its uniform u[c] < its chance). :func:`step` draws all the uniforms of all maps
 with one ``rng.random(n)`` outside the compiled code (handing a Generator to numba costs
-about 7 us a call); :func:`propagate` draws them one by one inside it, in the same order, so
-both give the same result for the same generator.
+about 7 us a call); :func:`propagate` draws them one by one inside it through the generator's
+PCG64 state, in the same order, so both give the same result for the same generator.
 """
 
 from __future__ import annotations
@@ -97,6 +97,19 @@ def _batched(
     if delta.shape[1:] != burning.shape[1:] or delta.shape[0] not in (1, burning.shape[0]):
         raise ValueError(f"suppression has shape {delta.shape}, expected {burning.shape}")
     return single, burning, fuel, ignited, delta, beta
+
+
+#: PCG64's next_double: the same C function for every PCG64, called from compiled code with
+#: a generator's state address (numpy's documented way to use a BitGenerator in numba;
+#: handing numba the Generator object itself costs about 7 us a call).
+_NEXT_DOUBLE = np.random.PCG64().ctypes.next_double
+
+
+def _state_address(rng: np.random.Generator) -> int:
+    bits = rng.bit_generator
+    if not isinstance(bits, np.random.PCG64):
+        raise TypeError(f"the fire kernels draw from PCG64 generators, got {type(bits).__name__}")
+    return bits.ctypes.state_address
 
 
 def _unbatched(single: bool, burning, fuel, ignited) -> FireState:
@@ -268,14 +281,15 @@ def propagate(
     planners to roll out many small windows without a Python call per minute.
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
+    address = _state_address(rng)
     out_b, out_f, out_i = _propagate_kernel(
-        burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, rng
+        burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, address
     )
     return _unbatched(single, out_b, out_f, out_i)
 
 
-@numba.njit(cache=True, nogil=True)
-def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng):
+@numba.njit(cache=False, nogil=True)  # numba cannot cache code that holds a ctypes pointer
+def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
     nmaps, rows, cols = burning.shape
     cells = np.empty((rows * cols, 3), np.int32)
     probs = np.empty(rows * cols)
@@ -305,7 +319,7 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
                 0,
             )
             for c in range(n):
-                u[c] = rng.random()
+                u[c] = _NEXT_DOUBLE(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)
         if first:
             out_f = np.maximum(out_f - beta, 0).astype(np.int16)
