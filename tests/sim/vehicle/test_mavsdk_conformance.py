@@ -6,6 +6,7 @@ loopback port and the vehicle sends to it.
 
 from __future__ import annotations
 
+import math
 import socket
 import threading
 import time
@@ -95,6 +96,10 @@ def test_mavsdk_sees_the_vehicle_at_home(link):
     _, system, vehicle = link
     tel = telemetry.Telemetry(system)
     assert wait_for(lambda: abs(tel.position().latitude_deg - vehicle.config.home[0]) < 1e-7)
+    # MAVSDK only knows home from a HOME_POSITION that arrives after this plugin exists: it
+    # asks for one (MAV_CMD_REQUEST_MESSAGE, after the AUTOPILOT_VERSION exchange) and the
+    # vehicle sends one every 5 s, so the 10 Hz position can come first. Wait for both.
+    assert wait_for(lambda: not math.isnan(tel.home().latitude_deg), timeout=15.0), tel.home()
     pos, home = tel.position(), tel.home()
     assert pos.latitude_deg == pytest.approx(vehicle.config.home[0], abs=1e-7)
     assert pos.longitude_deg == pytest.approx(vehicle.config.home[1], abs=1e-7)
