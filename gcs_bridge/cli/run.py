@@ -10,6 +10,8 @@ import argparse
 import platform
 import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -165,13 +167,14 @@ def run(args: argparse.Namespace) -> int:
     from sim.episode import run_episode
 
     writer = RunWriter(out, scenario, _settings(args, scenario, minutes))
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    stop = _StopRequest()
     try:
-        with minute_progress(minutes, disabled=args.no_progress) as advance:
+        with stop.installed(), minute_progress(minutes, disabled=args.no_progress) as advance:
 
             def on_minute(record):
                 writer(record)
                 advance(record)
+                stop.check()
 
             result = run_episode(
                 scenario,
@@ -181,9 +184,11 @@ def run(args: argparse.Namespace) -> int:
                 perfect_information=args.perfect_information,
                 on_minute=on_minute,
             )
-    except KeyboardInterrupt:
-        writer.abort("interrupted")
-        raise
+    except _Stopped as stopped:
+        writer.abort(f"stopped by {stopped.args[0]}")
+        minutes_done = 0 if writer.last is None else writer.last.t + 1
+        print(f"stopped after {minutes_done} minutes; what was done is in {out}", file=sys.stderr)
+        return 130
     writer.finish(result.summary)
     if writer.last is not None:
         title = (
@@ -202,5 +207,32 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+class _Stopped(Exception):
+    """SIGINT or SIGTERM arrived: the run stops at the end of the current minute."""
+
+
+class _StopRequest:
+    """Turns SIGINT and SIGTERM into a stop at the next minute boundary.
+
+    The handler only records the signal: raising from it could land inside compiled
+    numba code, which cannot unwind a Python exception cleanly.
+    """
+
+    def __init__(self) -> None:
+        self.signal: str | None = None
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        previous = {s: signal.signal(s, self._record) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    def _record(self, signum: int, frame: object) -> None:
+        self.signal = signal.Signals(signum).name
+
+    def check(self) -> None:
+        if self.signal is not None:
+            raise _Stopped(self.signal)
