@@ -21,13 +21,11 @@ from typing import Any, Protocol
 
 from sim.airspace import Position
 from sim.belief import Belief
-from sim.drops import Drop, axis_of_advance
+from sim.drops import AOA, Drop, axis_of_advance
 from sim.episode import Decision, View, helicopters_on_station
 from sim.world import FireModel
 
 __all__ = ["DispatchPlanner", "HierarchicalPlanner", "SuppressionPlanning", "SurveillancePlanning"]
-
-AOA = tuple[tuple[float, float], tuple[float, float]]
 
 
 class SurveillancePlanning(Protocol):

@@ -60,6 +60,7 @@ from sim.airspace import (
     valid_joint_actions,
 )
 from sim.belief import Belief, grow_uncertainty, update_belief
+from sim.drops import AOA
 from sim.observation import capture_fraction, footprint, sample_points
 from sim.scenario import Scenario
 from sim.world import FireModel
@@ -75,7 +76,6 @@ __all__ = [
 ]
 
 REWARDS = ("uncertainty", "myopic")
-AOA = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,10 @@ import numpy as np
 from sim.fire import Suppression
 from sim.scenario import Scenario
 
-__all__ = ["Drop", "axis_of_advance", "drop_cells", "suppression_for"]
+__all__ = ["AOA", "Drop", "axis_of_advance", "drop_cells", "suppression_for"]
+
+#: An axis of advance: ((row, col) from, (row, col) to) in fire-grid cell coordinates.
+AOA = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,9 +67,7 @@ def suppression_for(drops: list[Drop] | tuple[Drop, ...], scenario: Scenario) ->
     return Suppression(delta, beta)
 
 
-def axis_of_advance(
-    drop: Drop, scenario: Scenario
-) -> tuple[tuple[float, float], tuple[float, float]]:
+def axis_of_advance(drop: Drop, scenario: Scenario) -> AOA:
     """The AOA segment ((row, col) from, (row, col) to) in fire-grid cell coordinates."""
     spec = scenario.suppression.drops[drop.kind]
     aim = (float(drop.row), float(drop.col))

@@ -24,14 +24,12 @@ import numpy as np
 from sim import metrics
 from sim.airspace import Position, distance_m, distance_to_aoa_m, inside, move, split_joint
 from sim.belief import Belief, accuracy, initial_belief, perfect_belief, update_belief
-from sim.drops import Drop, axis_of_advance, suppression_for
+from sim.drops import AOA, Drop, axis_of_advance, suppression_for
 from sim.fire import FireState
 from sim.observation import observe, sample_points
 from sim.rng import generator
 from sim.scenario import Scenario, Timeline
 from sim.world import FireModel, World
-
-AOA = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass(frozen=True)

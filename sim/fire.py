@@ -144,24 +144,8 @@ def _prepare(burning, fuel, q, alpha, delta, has_delta, out_b, out_f):
     probs = np.empty(nmaps * rows * cols)
     n = 0
     for b in range(nmaps):
-        rmin, rmax, cmin, cmax = _bbox(burning, b)
         n = _prepare_map(
-            burning,
-            fuel,
-            q,
-            alpha,
-            delta,
-            has_delta,
-            out_b,
-            out_f,
-            b,
-            rmin,
-            rmax,
-            cmin,
-            cmax,
-            cells,
-            probs,
-            n,
+            burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n
         )
     return n, cells, probs
 
@@ -182,34 +166,17 @@ def _bbox(burning, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _prepare_map(
-    burning,
-    fuel,
-    q,
-    alpha,
-    delta,
-    has_delta,
-    out_b,
-    out_f,
-    b,
-    rmin,
-    rmax,
-    cmin,
-    cmax,
-    cells,
-    probs,
-    n,
-):
+def _prepare_map(burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n):
     """The deterministic half of a step on map ``b``; returns the new length of the list.
 
     Writes burn-outs and fuel use into ``out_*`` (copies of the inputs) and appends to
     ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that burn next
-    minute iff their uniform draw is below their prob. Only a box holding every burning
-    cell (rows rmin..rmax, columns cmin..cmax), plus one cell around, is visited: a
-    non-burning cell is listed only when a neighbour burns, a burning one only when
-    delta < 1 (a suppression minute).
+    minute iff their uniform draw is below their prob. Only the bounding box of the burning
+    cells, plus one cell around, is visited: a non-burning cell is listed only when a
+    neighbour burns, a burning one only when delta < 1 (a suppression minute).
     """
     rows, cols = burning.shape[1], burning.shape[2]
+    rmin, rmax, cmin, cmax = _bbox(burning, b)
     db = b if delta.shape[0] > 1 else 0  # a single suppression map serves every map
     for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
         for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
@@ -299,25 +266,7 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
         out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
         first = has_delta and s == 0
         for m in range(nmaps):  # map after map: the draws of step()'s single list
-            rmin, rmax, cmin, cmax = _bbox(b, m)
-            n = _prepare_map(
-                b,
-                f,
-                q,
-                alpha,
-                delta,
-                first,
-                out_b,
-                out_f,
-                m,
-                rmin,
-                rmax,
-                cmin,
-                cmax,
-                cells,
-                probs,
-                0,
-            )
+            n = _prepare_map(b, f, q, alpha, delta, first, out_b, out_f, m, cells, probs, 0)
             for c in range(n):
                 u[c] = _NEXT_DOUBLE(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)

@@ -5,12 +5,10 @@ Loaded and validated by :mod:`sim.scenario`; documented field by field in docs/s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from sim._fields import ScenarioError
 
 
 @dataclass(frozen=True)
@@ -188,8 +186,3 @@ class Scenario:
         """IA_O: the centroid of the ignition cells, in (row, col)."""
         cells = np.asarray(self.fire.ignition, dtype=float)
         return (float(cells[:, 0].mean()), float(cells[:, 1].mean()))
-
-    def with_spread(self, spread: str) -> Scenario:
-        if spread not in self.spreads:
-            raise ScenarioError(self.source, "fire.spread", f"unknown spread class {spread!r}")
-        return replace(self, spread=self.spreads[spread])

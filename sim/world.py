@@ -7,6 +7,7 @@ propagation (which knows the current wind and elevation but only the mean fuel).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,9 +35,8 @@ class FireModel:
 
     def frozen(self, t: int) -> FireModel:
         """The same model with the wind of minute ``t`` for ever after (shares the cache)."""
-        other = FireModel.__new__(FireModel)
-        other.scenario, other.wind, other.frozen_at = self.scenario, self.wind, t
-        other._static, other._cache = self._static, self._cache
+        other = copy.copy(self)
+        other.frozen_at = t
         return other
 
     def q(self, t: int) -> np.ndarray:

@@ -62,7 +62,7 @@ def _load(args: argparse.Namespace):
     try:
         if args.scenario is not None:
             return load_scenario(args.scenario, spread=args.spread)
-        return load_case(1 if args.case is None else args.case, spread=args.spread)
+        return load_case(args.case, spread=args.spread)
     except ScenarioError as exc:
         raise CliError(str(exc)) from exc
 
@@ -140,9 +140,9 @@ def _settings(args: argparse.Namespace, scenario: Any, minutes: int) -> dict[str
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = _load(args)
     if args.case is None and args.scenario is None:
         args.case = 1
+    scenario = _load(args)
     horizon = scenario.timeline.minutes
     _check(args, horizon)
     minutes = args.minutes or horizon
