@@ -4,30 +4,36 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import ListedColormap
 
-from sim.airspace import centre_on_fire_grid
+from gcs_bridge.mapdraw import (
+    BELIEF_COLOUR,
+    DRONE_COLOURS,
+    FIRE_COLOURS,
+    FIRE_LIMITS,
+    UNCERTAINTY_CMAP,
+    draw_aoa,
+    drone_label,
+    drone_name,
+    drone_on_map,
+    map_extent,
+    mark_drop_minutes,
+    outline,
+)
 from sim.episode import MinuteRecord
 from sim.scenario import Scenario
-
-FIRE_COLOURS = ListedColormap(["#d9e8c5", "#e8451e", "#4a4a4a"])  # unburned, burning, burned
 
 
 def final_maps_png(path: Path, scenario: Scenario, record: MinuteRecord, title: str) -> Path:
     """Four panels of the last minute: fuel, fire (truth), belief with drones, resources."""
     truth = record.truth
     fire = np.where(truth.burning, 1, np.where(truth.ignited, 2, 0))
-    extent = (0, scenario.cols * scenario.cell_m, scenario.rows * scenario.cell_m, 0)
+    extent = map_extent(scenario)
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.6), constrained_layout=True)
     panels = [
         ("fuel left", truth.fuel, "YlGn", None),
-        ("fire (truth)", fire, FIRE_COLOURS, (0, 2)),
+        ("fire (truth)", fire, FIRE_COLOURS, FIRE_LIMITS),
         ("belief: burning / uncertainty", None, None, None),
         ("resources", scenario.resources, "Purples", None),
     ]
@@ -43,42 +49,22 @@ def final_maps_png(path: Path, scenario: Scenario, record: MinuteRecord, title: 
                 fig.colorbar(im, ax=ax, shrink=0.8)
     axes[0].set_ylabel("south (m)")
     ax = axes[2]
-    im = ax.imshow(record.belief.uncertainty, cmap="Oranges", extent=extent, vmin=0, vmax=1)
+    im = ax.imshow(record.belief.uncertainty, cmap=UNCERTAINTY_CMAP, extent=extent, vmin=0, vmax=1)
     fig.colorbar(im, ax=ax, shrink=0.8, label="uncertainty")
-    ax.contour(
-        record.belief.burning.astype(float),
-        levels=[0.5],
-        colors="red",
-        extent=(0, extent[1], 0, extent[2]),
-        origin="upper",
-        linewidths=1,
-    )
+    outline(ax, record.belief.burning, scenario, BELIEF_COLOUR)
     if record.drones is not None:
         for i, pos in enumerate(record.drones):
-            r, c = centre_on_fire_grid(pos, scenario)
-            ax.plot(
-                (c + 0.5) * scenario.cell_m,
-                (r + 0.5) * scenario.cell_m,
-                "o",
-                color=("tab:blue", "tab:green")[i],
-                ms=9,
-                mec="k",
-            )
+            x, y = drone_on_map(pos, scenario)
+            ax.plot(x, y, "o", color=DRONE_COLOURS[i], ms=9, mec="k")
             ax.annotate(
-                f"U{i + 1} L{pos[2]}",
-                ((c + 0.5) * scenario.cell_m, (r + 0.5) * scenario.cell_m),
+                drone_label(drone_name(i + 1), pos[2]),
+                (x, y),
                 xytext=(5, 5),
                 textcoords="offset points",
             )
     for segment in record.aoa:
-        (r0, c0), (r1, c1) = segment
         for a in (axes[1], axes[2]):
-            a.plot(
-                [(c0 + 0.5) * scenario.cell_m, (c1 + 0.5) * scenario.cell_m],
-                [(r0 + 0.5) * scenario.cell_m, (r1 + 0.5) * scenario.cell_m],
-                "b--",
-                lw=1.5,
-            )
+            draw_aoa(a, segment, scenario)
     fig.suptitle(title)
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -102,8 +88,7 @@ def timeline_png(path: Path, rows: list[dict], title: str) -> Path:
             ax.plot(t, [r[key2] for r in rows], label="burning cells (IoU)")
             ax.set_ylim(0, 1.05)
             ax.legend(loc="lower left", fontsize=8)
-        for d in drops:
-            ax.axvline(d, color="tab:blue", alpha=0.15, lw=1)
+        mark_drop_minutes(ax, drops)
         ax.set_title(name)
         ax.set_xlabel("t (min)")
     fig.suptitle(f"{title}  (blue lines: drops)")

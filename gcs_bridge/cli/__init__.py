@@ -28,6 +28,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "upload": ("gcs_bridge.cli.upload", "upload a QGroundControl plan to a vehicle and verify"),
     "advisory": ("gcs_bridge.cli.advisory", "the pilot advisory endpoint (crew tablet page)"),
     "experiment": ("gcs_bridge.cli.experiment", "reproduce the paper's experiments"),
+    "replay": ("gcs_bridge.cli.replay", "a run folder as an animated GIF or MP4"),
 }
 
 

@@ -1,0 +1,237 @@
+"""One figure, redrawn frame after frame: two maps and a side panel.
+
+Left, the true fire with the drops and keep-outs; middle, the ground station's view (the
+belief's burning outline over the uncertainty map); both with the drones, their recent
+tracks and labels (``U1 L3``: drone 1 at airspace level 3). Right, each drone's altitude
+and the horizontal distance between them over the whole run, a cursor at the frame's minute:
+drones close laterally but far apart in altitude are *stacking*, a drone far from the fire
+while the other works it is *loitering*, tracks that chase each other round the fire are
+*circling*, and both drones leaving the axis before a drop and coming back after is
+*dispersion* (the paper's emergent behaviours).
+
+The figure and its fixed layers are made once; :meth:`FrameFigure.show` replaces the image
+data and the overlays of the minute.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.patches import Polygon
+
+from gcs_bridge.mapdraw import (
+    AOA_COLOUR,
+    BELIEF_COLOUR,
+    DRONE_COLOURS,
+    FIRE_COLOURS,
+    FIRE_LIMITS,
+    RESOURCE_COLOUR,
+    UNCERTAINTY_CMAP,
+    draw_aoa,
+    drone_label,
+    grid_to_map,
+    map_extent,
+    mark_drop_minutes,
+    outline,
+)
+from gcs_bridge.replay.frames import Frame, Series
+from gcs_bridge.replay.run_folder import RunFolder
+from sim.drops import drop_cells
+
+__all__ = ["SIZE_IN", "STYLE", "FrameFigure"]
+
+#: matplotlib settings for a small, legible frame
+STYLE: dict[str, Any] = {
+    "font.size": 7,
+    "axes.titlesize": 8,
+    "axes.labelsize": 7,
+    "xtick.labelsize": 6,
+    "ytick.labelsize": 6,
+    "legend.fontsize": 6,
+}
+DROP_COLOUR = "#2b6fd6"
+#: figure size in inches (800 x 312 pixels at 80 dpi)
+SIZE_IN = (10.0, 3.9)
+
+
+class FrameFigure:
+    """The replay's figure; ``show(frame)`` draws one minute."""
+
+    def __init__(self, run: RunFolder, series: Series, dpi: float = 80.0):
+        self.run = run
+        sc = run.scenario
+        self.fig = plt.figure(figsize=SIZE_IN, dpi=dpi)
+        grid = self.fig.add_gridspec(
+            2,
+            3,
+            width_ratios=(1.0, 1.0, 0.95),
+            left=0.05,
+            right=0.985,
+            bottom=0.11,
+            top=0.80,
+            wspace=0.28,
+            hspace=0.45,
+        )
+        self.truth_ax = self.fig.add_subplot(grid[:, 0])
+        self.belief_ax = self.fig.add_subplot(grid[:, 1])
+        self.alt_ax = self.fig.add_subplot(grid[0, 2])
+        self.sep_ax = self.fig.add_subplot(grid[1, 2])
+        extent = map_extent(sc)
+        blank = np.zeros(sc.shape)
+        self.fire_im = self.truth_ax.imshow(
+            blank,
+            cmap=FIRE_COLOURS,
+            vmin=FIRE_LIMITS[0],
+            vmax=FIRE_LIMITS[1],
+            extent=extent,
+            interpolation="nearest",
+        )
+        self.unc_im = self.belief_ax.imshow(
+            blank,
+            cmap=UNCERTAINTY_CMAP,
+            vmin=0.0,
+            vmax=1.0,
+            extent=extent,
+            interpolation="nearest",
+        )
+        outline(self.truth_ax, sc.resources > sc.resources.min(), sc, RESOURCE_COLOUR, lw=0.8)
+        self.truth_ax.set_title("fire (truth), high-value areas, drops, keep-outs")
+        self.belief_ax.set_title("belief (red outline), uncertainty")
+        for ax in self.maps:
+            ax.set_xlabel("east (m)")
+            ax.set_xlim(extent[0], extent[1])
+            ax.set_ylim(extent[2], extent[3])
+        self.truth_ax.set_ylabel("south (m)")
+        self._side(series)
+        self.title = self.fig.suptitle("", x=0.01, y=0.975, ha="left", va="top", fontsize=8)
+        self._overlays: list[Artist] = []
+
+    @property
+    def maps(self) -> tuple[Axes, Axes]:
+        return (self.truth_ax, self.belief_ax)
+
+    def _side(self, series: Series) -> None:
+        sc = self.run.scenario
+        air = sc.airspace
+        step = "steps-post" if self.run.tracks_from == "timeline.csv" else "default"
+        for i, (track, (t, alt)) in enumerate(zip(self.run.tracks, series.altitude, strict=True)):
+            colour = DRONE_COLOURS[i % len(DRONE_COLOURS)]
+            self.alt_ax.plot(t, alt, color=colour, lw=1, drawstyle=step, label=track.name)
+        self.alt_ax.set_ylim(air.altitude_m(-0.5), air.altitude_m(air.levels - 0.5))
+        self.alt_ax.set_ylabel("altitude (m AGL)")
+        if self.run.tracks:
+            self.alt_ax.legend(loc="upper left", ncols=len(self.run.tracks), frameon=False)
+        self.sep_ax.plot(series.t, series.horizontal_m, color="k", lw=1)
+        self.sep_ax.axhline(air.separation_m, color="0.5", ls=":", lw=1)
+        self.sep_ax.set_ylabel("U1-U2 horizontal (m)")
+        self.sep_ax.set_xlabel("t (min)")
+        self.sep_ax.set_ylim(0, air.cell_m * float(np.hypot(air.rows, air.cols)))
+        horizon = max(len(self.run.minutes) - 1, 1)
+        for ax in (self.alt_ax, self.sep_ax):
+            ax.set_xlim(0, horizon)
+            mark_drop_minutes(ax, self.run.drop_minutes)
+        self.cursors = [ax.axvline(0, color="0.2", lw=0.8) for ax in (self.alt_ax, self.sep_ax)]
+
+    def show(self, frame: Frame) -> None:
+        for artist in self._overlays:
+            artist.remove()
+        self._overlays = []
+        self.fire_im.set_data(frame.fire)
+        self.unc_im.set_data(frame.uncertainty)
+        contour = outline(self.belief_ax, frame.belief, self.run.scenario, BELIEF_COLOUR)
+        if contour is not None:
+            self._overlays.append(contour)
+        self._drops(frame)
+        for ax in self.maps:
+            self._keepouts(ax, frame)
+            self._drones(ax, frame)
+        self._cursor(frame)
+        self.title.set_text(self._title(frame))
+
+    def _keepouts(self, ax: Axes, frame: Frame) -> None:
+        for segment, polygon in zip(frame.aoas, frame.keepouts, strict=True):
+            patch = Polygon(
+                polygon,
+                closed=True,
+                lw=1,
+                ec=AOA_COLOUR,
+                fc=(0.2, 0.4, 0.9, 0.22) if frame.flown else "none",
+                ls="-" if frame.flown else "--",
+            )
+            ax.add_patch(patch)
+            self._overlays += [patch, draw_aoa(ax, segment, self.run.scenario)]
+
+    def _drops(self, frame: Frame) -> None:
+        sc = self.run.scenario
+        for drop in frame.drops:
+            full, partial = drop_cells(drop, sc)
+            for cells, alpha in ((partial, 0.35), (full, 0.85)):
+                x, y = grid_to_map(cells[:, 0], cells[:, 1], sc)
+                (dots,) = self.truth_ax.plot(
+                    x, y, "s", color=DROP_COLOUR, ms=2.2, alpha=alpha, mew=0
+                )
+                self._overlays.append(dots)
+
+    def _drones(self, ax: Axes, frame: Frame) -> None:
+        for drone in frame.drones:
+            if drone.xy is None or drone.position is None:
+                continue
+            (trail,) = ax.plot(
+                drone.trail_xy[:, 0],
+                drone.trail_xy[:, 1],
+                "-",
+                color=drone.colour,
+                lw=1.2,
+                alpha=0.7,
+            )
+            (dot,) = ax.plot(
+                *drone.xy,
+                "o",
+                color=drone.colour,
+                ms=6.5,
+                mec="red" if drone.in_keepout else "k",
+                mew=1.8 if drone.in_keepout else 0.8,
+            )
+            label = ax.annotate(
+                drone_label(drone.name, drone.position[2]),
+                drone.xy,
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=6,
+                color="k",
+            )
+            self._overlays += [trail, dot, label]
+
+    def _cursor(self, frame: Frame) -> None:
+        for cursor in self.cursors:
+            cursor.set_xdata([frame.t, frame.t])
+        for drone in frame.drones:
+            if drone.altitude_m is not None:
+                (dot,) = self.alt_ax.plot(
+                    frame.t, drone.altitude_m, "o", color=drone.colour, ms=3.5
+                )
+                self._overlays.append(dot)
+
+    def _title(self, frame: Frame) -> str:
+        sc = self.run.scenario
+        head = f"{sc.name} · {sc.spread.name} spread · t = {frame.t} min"
+        facts = f"{frame.burning_cells} cells burning · {frame.resources_destroyed:.0f} destroyed"
+        if frame.drops:
+            drop = "DROP " + ", ".join(d.label(sc) for d in frame.drops) + " (keep-out flown)"
+        elif frame.planned:
+            labels = ", ".join(d.label(sc) for d in frame.planned)
+            drop = f"advised for t = {frame.next_drop_t}: {labels} (keep-out dashed)"
+        elif frame.next_drop_t is not None:
+            drop = f"next drop t = {frame.next_drop_t}"
+        else:
+            drop = "no more drops"
+        if frame.t == len(self.run.minutes) - 1:
+            drop += f" · run {self.run.status}"
+        return f"{head}\n{facts} · {drop}"
+
+    def close(self) -> None:
+        plt.close(self.fig)

@@ -1,0 +1,7 @@
+"""The one error of the replay package."""
+
+from __future__ import annotations
+
+
+class ReplayError(ValueError):
+    """A folder or file that cannot be replayed; the message is one line for the user."""
