@@ -55,24 +55,24 @@ def _check(args: argparse.Namespace) -> None:
 
 def replay(args: argparse.Namespace) -> int:
     from gcs_bridge.replay import ReplayError, load_run
-    from gcs_bridge.replay.movie import movie_writer, render
+    from gcs_bridge.replay.movie import check_output, render
 
     _check(args)
     out = args.out or args.run / "replay.gif"
     try:
-        movie_writer(out, args.fps)  # an unwritable format fails before the run is read
         run = load_run(args.run)
+        check_output(out)
     except ReplayError as exc:
         raise CliError(str(exc)) from exc
-    if not out.parent.is_dir():
-        raise CliError(f"--out {out}: the folder {out.parent} does not exist")
     for note in run.notes:
         print(f"note: {note}", file=sys.stderr)
     with _progress(len(run.minutes), disabled=args.no_progress) as advance:
         try:
             n = render(run, out, fps=args.fps, every=args.every, dpi=args.dpi, advance=advance)
+        except ReplayError as exc:
+            raise CliError(str(exc)) from exc
         except OSError as exc:
-            raise CliError(f"--out {out}: cannot write ({exc.strerror or exc})") from exc
+            raise CliError(f"{out}: cannot write ({exc.strerror or exc})") from exc
     size_mb = out.stat().st_size / 1e6
     print(
         f"{n} frames ({len(run.minutes)} minutes, drones from {run.tracks_from}), "

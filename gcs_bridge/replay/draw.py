@@ -98,7 +98,7 @@ class FrameFigure:
             extent=extent,
             interpolation="nearest",
         )
-        outline(self.truth_ax, sc.resources > sc.resources.min(), sc, RESOURCE_COLOUR, lw=0.8)
+        areas = outline(self.truth_ax, sc.resources > sc.resources.min(), sc, RESOURCE_COLOUR, 0.8)
         self.truth_ax.set_title("fire (truth), high-value areas, drops, keep-outs")
         self.belief_ax.set_title("belief (red outline), uncertainty")
         for ax in self.maps:
@@ -108,7 +108,16 @@ class FrameFigure:
         self.truth_ax.set_ylabel("south (m)")
         self._side(series)
         self.title = self.fig.suptitle("", x=0.01, y=0.975, ha="left", va="top", fontsize=8)
+        # drawn every frame over the background (axes, ticks, static lines) drawn once; the
+        # resource outline and the map frames must lie over the images, so they are redrawn
+        self._moving: list[Artist] = [self.fire_im, self.unc_im, *self.cursors, self.title]
+        if areas is not None:
+            self._moving.append(areas)
+        self._moving += [spine for ax in self.maps for spine in ax.spines.values()]
+        for artist in self._moving:
+            artist.set_animated(True)
         self._overlays: list[Artist] = []
+        self._background: Any = None
 
     @property
     def maps(self) -> tuple[Axes, Axes]:
@@ -151,6 +160,21 @@ class FrameFigure:
             self._drones(ax, frame)
         self._cursor(frame)
         self.title.set_text(self._title(frame))
+        for artist in self._overlays:
+            artist.set_animated(True)
+
+    def render(self) -> np.ndarray:
+        """The figure as shown, (height, width, 4) RGBA: the background drawn once and kept,
+        then the frame's artists over it in z-order (blitting: ticks and labels are slow)."""
+        canvas = self.fig.canvas
+        if self._background is None:
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self.fig.bbox)
+        else:
+            canvas.restore_region(self._background)
+        for artist in sorted([*self._moving, *self._overlays], key=lambda a: a.get_zorder()):
+            self.fig.draw_artist(artist)
+        return np.array(canvas.buffer_rgba())
 
     def _keepouts(self, ax: Axes, frame: Frame) -> None:
         for segment, polygon in zip(frame.aoas, frame.keepouts, strict=True):
@@ -187,6 +211,7 @@ class FrameFigure:
                 color=drone.colour,
                 lw=1.2,
                 alpha=0.7,
+                zorder=3,
             )
             (dot,) = ax.plot(
                 *drone.xy,
@@ -195,6 +220,7 @@ class FrameFigure:
                 ms=6.5,
                 mec="red" if drone.in_keepout else "k",
                 mew=1.8 if drone.in_keepout else 0.8,
+                zorder=5,
             )
             label = ax.annotate(
                 drone_label(drone.name, drone.position[2]),
@@ -212,7 +238,13 @@ class FrameFigure:
         for drone in frame.drones:
             if drone.altitude_m is not None:
                 (dot,) = self.alt_ax.plot(
-                    frame.t, drone.altitude_m, "o", color=drone.colour, ms=3.5
+                    frame.t,
+                    drone.altitude_m,
+                    "o",
+                    color=drone.colour,
+                    ms=3.5,
+                    zorder=4,
+                    clip_on=False,
                 )
                 self._overlays.append(dot)
 

@@ -147,7 +147,10 @@ def _timeline_rows(file: Path) -> list[dict[str, str]]:
 
 def _maps(file: Path, scenario: Scenario) -> dict[str, np.ndarray]:
     try:
-        with np.load(file, allow_pickle=False) as npz:
+        with file.open("rb") as f:
+            npz = np.load(f, allow_pickle=False)
+            if not isinstance(npz, np.lib.npyio.NpzFile):
+                raise ReplayError(f"{file} is a single array, not an .npz archive of map stacks")
             missing = [k for k in MAP_STACKS if k not in npz.files]
             if missing:
                 raise ReplayError(f"{file} has no {', '.join(missing)} stack")
