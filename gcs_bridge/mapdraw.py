@@ -50,7 +50,8 @@ def grid_to_map(row: Coord, col: Coord, scenario: Scenario) -> tuple[Coord, Coor
 
 def drone_on_map(pos: tuple[float, float, float], scenario: Scenario) -> tuple[float, float]:
     """(x, y) metres under an airspace position (row, col, level), fractional allowed."""
-    return grid_to_map(*centre_on_fire_grid(pos, scenario), scenario)
+    x, y = grid_to_map(*centre_on_fire_grid(pos, scenario), scenario)
+    return (float(x), float(y))
 
 
 def drone_name(number: int) -> str:

@@ -1,7 +1,8 @@
 """``wildfire-gcs replay``: a run folder as an animation of fire, belief, drones and drops.
 
 Layers, each importing only those before it: :mod:`~gcs_bridge.replay.errors` (the one
-error), :mod:`~gcs_bridge.replay.tracks` (drone tracks from tracks.csv or timeline.csv),
+error), :mod:`~gcs_bridge.replay.csvrows` (CSV rows with their columns checked),
+:mod:`~gcs_bridge.replay.tracks` (drone tracks from tracks.csv or timeline.csv),
 :mod:`~gcs_bridge.replay.run_folder` (reading and checking a run folder),
 :mod:`~gcs_bridge.replay.frames` (what each frame shows, as data), :mod:`~gcs_bridge.replay.draw`
 (one matplotlib figure redrawn per frame) and :mod:`~gcs_bridge.replay.movie` (GIF or MP4).

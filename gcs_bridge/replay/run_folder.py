@@ -8,7 +8,6 @@ timeline.csv and maps.npz hold.
 
 from __future__ import annotations
 
-import csv
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs_bridge.replay.csvrows import read_rows
 from gcs_bridge.replay.errors import ReplayError
 from gcs_bridge.replay.tracks import Track, tracks_from_csv, tracks_from_timeline
 from sim.drops import Drop
@@ -130,15 +130,7 @@ def _scenario(file: Path, summary: dict[str, Any]) -> Scenario:
 
 
 def _timeline_rows(file: Path) -> list[dict[str, str]]:
-    try:
-        with file.open(newline="") as f:
-            reader = csv.DictReader(f)
-            missing = [c for c in TIMELINE_NEEDS if c not in (reader.fieldnames or ())]
-            if missing:
-                raise ReplayError(f"{file} has no column {', '.join(missing)}")
-            rows = list(reader)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ReplayError(f"{file} cannot be read ({exc})") from exc
+    rows = read_rows(file, TIMELINE_NEEDS)
     for i, row in enumerate(rows):
         if row.get("t_min") != str(i):
             raise ReplayError(f"{file} line {i + 2}: t_min should be {i}, got {row.get('t_min')!r}")

@@ -9,7 +9,6 @@ series of (row, col, level), and the drone shown at minute t is its last fix at 
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs_bridge.mapdraw import drone_name
+from gcs_bridge.replay.csvrows import read_rows
 from gcs_bridge.replay.errors import ReplayError
 
 __all__ = ["TRACK_COLUMNS", "Track", "tracks_from_csv", "tracks_from_timeline"]
@@ -70,29 +70,21 @@ def tracks_from_csv(file: Path, minutes: int) -> tuple[Track, ...]:
     """Tracks from tracks.csv, one per system id in ascending order; fixes after the
     replayable ``minutes`` are left out."""
     fixes: dict[int, tuple[list[float], list[tuple[float, float, float]]]] = {}
-    try:
-        with file.open(newline="") as f:
-            reader = csv.DictReader(f)
-            missing = [c for c in TRACK_COLUMNS if c not in (reader.fieldnames or ())]
-            if missing:
-                raise ReplayError(f"{file} has no column {', '.join(missing)}")
-            for line, row in enumerate(reader, start=2):
-                try:
-                    t = float(row["t_min"])
-                    sysid = int(row["sysid"])
-                    pos = (float(row["row"]), float(row["col"]), float(row["level"]))
-                except (TypeError, ValueError):
-                    raise ReplayError(
-                        f"{file} line {line}: t_min, sysid, row, col, level must be numbers"
-                    ) from None
-                if not np.isfinite([t, *pos]).all():
-                    raise ReplayError(f"{file} line {line}: a coordinate is not finite")
-                if t < minutes:
-                    ts, ps = fixes.setdefault(sysid, ([], []))
-                    ts.append(t)
-                    ps.append(pos)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ReplayError(f"{file} cannot be read ({exc})") from exc
+    for line, row in enumerate(read_rows(file, TRACK_COLUMNS), start=2):
+        try:
+            t = float(row["t_min"])
+            sysid = int(row["sysid"])
+            pos = (float(row["row"]), float(row["col"]), float(row["level"]))
+        except (TypeError, ValueError):
+            raise ReplayError(
+                f"{file} line {line}: t_min, sysid, row, col, level must be numbers"
+            ) from None
+        if not np.isfinite([t, *pos]).all():
+            raise ReplayError(f"{file} line {line}: a coordinate is not finite")
+        if t < minutes:
+            ts, ps = fixes.setdefault(sysid, ([], []))
+            ts.append(t)
+            ps.append(pos)
     return tuple(_track(drone_name(sysid), *fixes[sysid]) for sysid in sorted(fixes))
 
 
