@@ -73,11 +73,9 @@ def replay(args: argparse.Namespace) -> int:
             raise CliError(str(exc)) from exc
         except OSError as exc:
             raise CliError(f"{out}: cannot write ({exc.strerror or exc})") from exc
-    size_mb = out.stat().st_size / 1e6
-    print(
-        f"{n} frames ({len(run.minutes)} minutes, drones from {run.tracks_from}), "
-        f"{size_mb:.1f} MB: {out}"
-    )
+    size = out.stat().st_size
+    shown = f"{size / 1e6:.1f} MB" if size >= 100_000 else f"{size / 1e3:.0f} kB"
+    print(f"{n} frames ({len(run.minutes)} minutes, drones from {run.tracks_from}), {shown}: {out}")
     return 0
 
 

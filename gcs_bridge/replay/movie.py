@@ -96,18 +96,25 @@ class Mp4Sink:
         self._log.close()
 
     def _failed(self) -> None:
-        assert self._proc is not None
-        self._proc.kill()
-        self._proc.wait()
+        self._stop()
         self._log.seek(0)
         lines = self._log.read().decode(errors="replace").strip().splitlines()
         self.abort()
         raise ReplayError(f"{self.path}: ffmpeg failed ({lines[-1] if lines else 'no message'})")
 
-    def abort(self) -> None:
-        if self._proc is not None and self._proc.poll() is None:
+    def _stop(self) -> None:
+        """ffmpeg killed if still running, its stdin closed, its exit collected."""
+        if self._proc is None:
+            return
+        if self._proc.poll() is None:
             self._proc.kill()
-            self._proc.wait()
+        assert self._proc.stdin is not None
+        with suppress(OSError):
+            self._proc.stdin.close()
+        self._proc.wait()
+
+    def abort(self) -> None:
+        self._stop()
         self._log.close()
         self.path.unlink(missing_ok=True)
 

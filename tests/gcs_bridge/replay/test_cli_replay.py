@@ -14,6 +14,7 @@ from gcs_bridge.cli import main
 from gcs_bridge.replay import load_run, make_frame
 from gcs_bridge.replay.draw import FrameFigure
 from gcs_bridge.replay.frames import series
+from gcs_bridge.replay.movie import render
 from tests.gcs_bridge.replay.helpers import stopped_run
 
 
@@ -122,3 +123,30 @@ def test_mp4_with_ffmpeg_has_the_frames(short_run, tmp_path):
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     assert probe.stdout.strip() == "800,312,4"  # minutes 0, 8, 16, 24
+
+
+def test_an_ffmpeg_that_fails_gives_one_line_and_no_file(short_run, tmp_path, monkeypatch, capsys):
+    fake = tmp_path / "bin" / "ffmpeg"  # a fault: an ffmpeg without the codec
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\necho 'Unknown encoder libx264' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", str(fake.parent))
+    mp4 = tmp_path / "x.mp4"
+    args = ["replay", str(short_run), "--out", str(mp4), "--every", "12", "--no-progress"]
+    _fails_with_one_line(args, capsys, "ffmpeg failed (Unknown encoder libx264)")
+    assert not mp4.exists()
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_a_render_stopped_midway_leaves_no_file(short_run, tmp_path, suffix):
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        pytest.skip("ffmpeg is not installed")
+    out = tmp_path / f"stopped{suffix}"
+
+    def stop_at_minute_2(t):
+        if t == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        render(load_run(short_run), out, dpi=40, advance=stop_at_minute_2)
+    assert not out.exists()
