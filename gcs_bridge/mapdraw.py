@@ -54,6 +54,11 @@ def drone_on_map(pos: tuple[float, float, float], scenario: Scenario) -> tuple[f
     return (float(x), float(y))
 
 
+def drone_colour(i: int) -> str:
+    """The colour of the i-th drone (0-based) of a run."""
+    return DRONE_COLOURS[i % len(DRONE_COLOURS)]
+
+
 def drone_name(number: int) -> str:
     """``U1``: drone (or MAVLink system id) ``number``."""
     return f"U{number}"

@@ -9,11 +9,11 @@ import numpy as np
 
 from gcs_bridge.mapdraw import (
     BELIEF_COLOUR,
-    DRONE_COLOURS,
     FIRE_COLOURS,
     FIRE_LIMITS,
     UNCERTAINTY_CMAP,
     draw_aoa,
+    drone_colour,
     drone_label,
     drone_name,
     drone_on_map,
@@ -55,7 +55,7 @@ def final_maps_png(path: Path, scenario: Scenario, record: MinuteRecord, title: 
     if record.drones is not None:
         for i, pos in enumerate(record.drones):
             x, y = drone_on_map(pos, scenario)
-            ax.plot(x, y, "o", color=DRONE_COLOURS[i], ms=9, mec="k")
+            ax.plot(x, y, "o", color=drone_colour(i), ms=9, mec="k")
             ax.annotate(
                 drone_label(drone_name(i + 1), pos[2]),
                 (x, y),

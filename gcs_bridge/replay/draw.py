@@ -26,12 +26,12 @@ from matplotlib.patches import Polygon
 from gcs_bridge.mapdraw import (
     AOA_COLOUR,
     BELIEF_COLOUR,
-    DRONE_COLOURS,
     FIRE_COLOURS,
     FIRE_LIMITS,
     RESOURCE_COLOUR,
     UNCERTAINTY_CMAP,
     draw_aoa,
+    drone_colour,
     drone_label,
     grid_to_map,
     map_extent,
@@ -128,15 +128,15 @@ class FrameFigure:
         air = sc.airspace
         step = "steps-post" if self.run.tracks_from == "timeline.csv" else "default"
         for i, (track, (t, alt)) in enumerate(zip(self.run.tracks, series.altitude, strict=True)):
-            colour = DRONE_COLOURS[i % len(DRONE_COLOURS)]
-            self.alt_ax.plot(t, alt, color=colour, lw=1, drawstyle=step, label=track.name)
+            self.alt_ax.plot(t, alt, color=drone_colour(i), lw=1, drawstyle=step, label=track.name)
         self.alt_ax.set_ylim(air.altitude_m(-0.5), air.altitude_m(air.levels - 0.5))
         self.alt_ax.set_ylabel("altitude (m AGL)")
         if self.run.tracks:
             self.alt_ax.legend(loc="upper left", ncols=len(self.run.tracks), frameon=False)
         self.sep_ax.plot(series.t, series.horizontal_m, color="k", lw=1)
         self.sep_ax.axhline(air.separation_m, color="0.5", ls=":", lw=1)
-        self.sep_ax.set_ylabel("U1-U2 horizontal (m)")
+        pair = "-".join(t.name for t in self.run.tracks[:2])
+        self.sep_ax.set_ylabel(f"{pair} horizontal (m)")
         self.sep_ax.set_xlabel("t (min)")
         self.sep_ax.set_ylim(0, air.cell_m * float(np.hypot(air.rows, air.cols)))
         horizon = max(len(self.run.minutes) - 1, 1)
@@ -251,7 +251,8 @@ class FrameFigure:
     def _title(self, frame: Frame) -> str:
         sc = self.run.scenario
         head = f"{sc.name} · {sc.spread.name} spread · t = {frame.t} min"
-        facts = f"{frame.burning_cells} cells burning · {frame.resources_destroyed:.0f} destroyed"
+        cells = "cell" if frame.burning_cells == 1 else "cells"
+        facts = f"{frame.burning_cells} {cells} burning · {frame.resources_destroyed:.0f} destroyed"
         if frame.drops:
             drop = "DROP " + ", ".join(d.label(sc) for d in frame.drops) + " (keep-out flown)"
         elif frame.planned:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs_bridge.mapdraw import DRONE_COLOURS, drone_on_map, keepout_polygon
+from gcs_bridge.mapdraw import drone_colour, drone_on_map, keepout_polygon
 from gcs_bridge.replay.run_folder import RunFolder
 from gcs_bridge.replay.tracks import Track
 from sim.airspace import distance_to_aoa_m
@@ -106,7 +106,7 @@ def make_frame(run: RunFolder, t: int) -> Frame:
 
 def _drone_view(run: RunFolder, track: Track, i: int, t: int, flown: tuple[AOA, ...]) -> DroneView:
     sc = run.scenario
-    colour = DRONE_COLOURS[i % len(DRONE_COLOURS)]
+    colour = drone_colour(i)
     pos = track.at(t)
     if pos is None:
         return DroneView(track.name, colour, None, None, None, np.empty((0, 2)), False)
