@@ -82,6 +82,7 @@ class RunWriter:
             "belief": [],
             "uncertainty": [],
             "fuel": [],
+            "belief_fuel": [],
         }
         self._drones: list[np.ndarray] = []
         self.last: MinuteRecord | None = None
@@ -97,6 +98,7 @@ class RunWriter:
             np.round(record.belief.uncertainty * 255).astype(np.uint8)
         )
         self._stacks["fuel"].append(truth.fuel.astype(np.int16))
+        self._stacks["belief_fuel"].append(record.belief.fuel.astype(np.int16))
         drones = (
             np.full((2, 3), -1, dtype=np.int16)
             if record.drones is None

@@ -1,0 +1,283 @@
+"""An episode on the bus: each minute's record becomes belief, aircraft, advisory and status.
+
+The run (``wildfire-gcs run``, the MAVLink loop or in-process) calls exactly::
+
+    bus = EpisodePublisher.open(scenario, incident=..., listen=..., connect=...,
+                                config_file=...)          # or NullPublisher() for --no-zenoh
+    bus.on_minute(record, aircraft)     # from sim.episode's on_minute, every minute
+    bus.on_aircraft(t_min, aircraft)    # optional: telemetry between minutes
+    bus.counters() -> dict              # into summary.json ("zenoh")
+    bus.acks() -> list[dict]            # the crew's acknowledgements, into the output
+    bus.close(state="finished", summary=None)   # or state="interrupted"
+
+``on_minute(record, aircraft)`` publishes, in this order:
+
+- the belief (every minute): ``record.belief`` burning, uncertainty and believed fuel,
+  encoded as :func:`gcs_bridge.bus.schemas.belief_payload` does (uncertainty
+  ``rint(u * 255)``, fuel clipped to 0-255), which is what ``maps.npz`` holds for minute
+  ``t`` (``belief``, ``uncertainty``, ``belief_fuel``);
+- the aircraft: each dict of ``aircraft`` (``id``, ``kind`` ``uas`` | ``helicopter``,
+  ``lat``, ``lon``, ``alt_m`` above mean sea level, any extras such as ``link`` or
+  ``mission_progress``); ``aircraft=None`` places the drones at the centres of their
+  airspace cells in ``record.drones`` (``uas-1``, ``uas-2``; in-process runs);
+- the advisory, derived from the record so the caller needs no second call: on every
+  suppression decision (``record.decision.drops`` not None) the drops of the coming drop
+  minute with their WGS84 geometry (:func:`sim.incident.drop_geometry`: the same keep-out
+  polygon the loop uploads as a fence); after the drop minute has passed, an advisory with
+  no drop (the keep-out is lifted) and the next drop minute; when early dispatch is
+  recommended (``Decision.dispatch`` or ``info["dispatch_recommended"]``), the current
+  advisory again with ``early_dispatch.recommended`` true and the predicted ring
+  (``info["dispatch_predicted_ring_m"]``). The first minute publishes an advisory with no
+  drop, so a tablet has the countdown from the start;
+- the status: ``running`` and the minute's metrics (the timeline row) plus
+  ``next_drop_t_min``.
+
+:class:`NullPublisher` has the same methods and publishes nothing (``--no-zenoh``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from gcs_bridge.bus.publisher import IncidentPublisher
+from gcs_bridge.bus.schemas import (
+    Keys,
+    advisory_payload,
+    aircraft_payload,
+    belief_payload,
+    drop_entry,
+    status_payload,
+)
+from gcs_bridge.bus.session import DEFAULT_ENDPOINT, open_session
+from sim.drops import Drop
+from sim.episode import MinuteRecord
+from sim.incident import drop_geometry, incident_frame
+from sim.scenario import Scenario
+
+__all__ = ["EpisodePublisher", "NullPublisher"]
+
+Aircraft = Sequence[Mapping[str, Any]]
+
+
+class EpisodePublisher:
+    """Turns one episode's minute records into the incident's payloads.
+
+    ``publisher`` is an open :class:`IncidentPublisher`; ``session`` (optional) is closed by
+    :meth:`close` too, for a publisher made by :meth:`open`.
+    """
+
+    def __init__(
+        self,
+        publisher: IncidentPublisher,
+        scenario: Scenario,
+        *,
+        session: zenoh.Session | None = None,
+    ) -> None:
+        self.publisher = publisher
+        self.scenario = scenario
+        self.frame = incident_frame(scenario)
+        self._session = session
+        self._drops: list[dict[str, Any]] = []
+        self._drop_t: int | None = None  # the drop minute of the advised drops
+        self._dispatch = False
+        self._predicted_ring: float | None = None
+        self._advised = False
+        self._last_metrics: dict[str, Any] = {}
+        self._last_t = 0
+
+    @classmethod
+    def open(
+        cls,
+        scenario: Scenario,
+        *,
+        incident: str = "demo",
+        listen: Sequence[str] = (),
+        connect: Sequence[str] = (),
+        config_file: Path | None = None,
+        clock: Callable[[], float] = time.time,
+    ) -> EpisodePublisher:
+        """Open a session (listening on ``DEFAULT_ENDPOINT`` unless told otherwise) and a
+        publisher on it; :class:`~gcs_bridge.bus.session.BusError` says why it could not,
+        ``ValueError`` names a bad incident id."""
+        keys = Keys(incident)
+        session = open_session(
+            listen=listen,
+            connect=connect,
+            config_file=config_file,
+            default_listen=(DEFAULT_ENDPOINT,),
+        )
+        try:
+            return cls(IncidentPublisher(session, keys, clock=clock), scenario, session=session)
+        except BaseException:
+            session.close()
+            raise
+
+    # -- every minute --------------------------------------------------------------------------
+
+    def on_minute(self, record: MinuteRecord, aircraft: Aircraft | None = None) -> None:
+        sc = self.scenario
+        b = record.belief
+        self.publisher.publish(
+            belief_payload(
+                record.t, b.burning, b.uncertainty, b.fuel, origin=sc.origin, cell_m=sc.cell_m
+            )
+        )
+        self.on_aircraft(record.t, self._drones(record) if aircraft is None else aircraft)
+        self._advise(record)
+        self._last_t = record.t
+        self._last_metrics = {
+            **_scalars(record.metrics),
+            "next_drop_t_min": self._next_drop(record.t),
+        }
+        self.publisher.publish(status_payload(record.t, "running", self._last_metrics))
+
+    def on_aircraft(self, t_min: float, aircraft: Aircraft) -> None:
+        """Publish aircraft positions (each a dict, see the module docstring)."""
+        for a in aircraft:
+            extra = {k: v for k, v in a.items() if k not in ("id", "kind", "lat", "lon", "alt_m")}
+            self.publisher.publish(
+                aircraft_payload(
+                    t_min,
+                    str(a["id"]),
+                    str(a["kind"]),
+                    float(a["lat"]),
+                    float(a["lon"]),
+                    float(a["alt_m"]),
+                    **_scalars(extra),
+                )
+            )
+
+    def _drones(self, record: MinuteRecord) -> list[dict[str, Any]]:
+        if record.drones is None:
+            return []
+        rows, cols, levels = np.array(record.drones, dtype=float).T
+        lat, lon, agl = self.frame.airspace_to_geodetic(rows, cols, levels)
+        return [
+            {
+                "id": f"uas-{i + 1}",
+                "kind": "uas",
+                "lat": float(lat[i]),
+                "lon": float(lon[i]),
+                "alt_m": self.frame.alt + float(agl[i]),
+                "alt_agl_m": float(agl[i]),
+                "cell": ",".join(map(str, cell)),
+            }
+            for i, cell in enumerate(record.drones)
+        ]
+
+    # -- the advisory --------------------------------------------------------------------------
+
+    def _advise(self, record: MinuteRecord) -> None:
+        decision = record.decision
+        info = decision.info
+        changed = False
+        if "dispatch_predicted_ring_m" in info:
+            self._predicted_ring = float(info["dispatch_predicted_ring_m"])
+        if (decision.dispatch or bool(info.get("dispatch_recommended"))) and not self._dispatch:
+            self._dispatch = changed = True
+        if decision.drops is not None:
+            self._drop_t = self._next_drop(record.t)
+            self._drops = [self._entry(d, i) for i, d in enumerate(decision.drops)]
+            changed = True
+        elif self._drop_t is not None and record.t > self._drop_t:
+            self._drops, self._drop_t = [], None  # dropped: the keep-out is lifted
+            changed = True
+        if changed or not self._advised:
+            self._publish_advisory(record.t, int(record.metrics.get("helicopters", 0)))
+
+    def _entry(self, drop: Drop, index: int) -> dict[str, Any]:
+        assert self._drop_t is not None  # set by the decision before its entries are made
+        spec = self.scenario.suppression.drops[drop.kind]
+        geo = drop_geometry(drop, self.scenario, self.frame)
+        return drop_entry(
+            row=drop.row,
+            col=drop.col,
+            lat=geo.aim[0],
+            lon=geo.aim[1],
+            kind=spec.name,
+            shape=spec.kind,
+            aoa_from=geo.aoa_from,
+            aoa_to=geo.aoa_to,
+            keepout=geo.keepout.vertices,
+            t_min=self._drop_t,
+            helicopter=f"helicopter-{index + 1}",
+        )
+
+    def _publish_advisory(self, t: int, helicopters: int) -> None:
+        self.publisher.publish(
+            advisory_payload(
+                t,
+                self._drops,
+                next_drop_t_min=self._drop_t if self._drops else self._next_drop(t),
+                early_dispatch=self._dispatch,
+                predicted_ring_m=self._predicted_ring,
+                helicopters=helicopters,
+            )
+        )
+        self._advised = True
+
+    def _next_drop(self, t: int) -> int | None:
+        """The first drop minute at or after ``t`` (``sim.episode``'s own rule)."""
+        tl = self.scenario.timeline
+        return next((u for u in range(t, tl.minutes) if tl.is_drop_minute(u)), None)
+
+    # -- the end -------------------------------------------------------------------------------
+
+    def counters(self) -> dict[str, int]:
+        return self.publisher.counters()
+
+    def acks(self) -> list[dict[str, Any]]:
+        return self.publisher.acks()
+
+    def close(self, state: str = "finished", summary: Mapping[str, Any] | None = None) -> None:
+        """Publish the final status (``state``, the run's summary metrics or the last
+        minute's), withdraw the liveliness token, close an owned session. Idempotent."""
+        if self.publisher.closed:
+            return
+        try:
+            metrics = _scalars(summary) if summary is not None else self._last_metrics
+            self.publisher.publish(status_payload(self._last_t, state, metrics))
+        finally:
+            self.publisher.close()
+            if self._session is not None:
+                self._session.close()
+
+
+class NullPublisher:
+    """``--no-zenoh``: the same calls as :class:`EpisodePublisher`, nothing published."""
+
+    def on_minute(self, record: MinuteRecord, aircraft: Aircraft | None = None) -> None:
+        return None
+
+    def on_aircraft(self, t_min: float, aircraft: Aircraft) -> None:
+        return None
+
+    def counters(self) -> dict[str, int]:
+        return {}
+
+    def acks(self) -> list[dict[str, Any]]:
+        return []
+
+    def close(self, state: str = "finished", summary: Mapping[str, Any] | None = None) -> None:
+        return None
+
+
+def _scalars(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The JSON scalars of a metrics row: numpy scalars unwrapped, non-finite floats null,
+    anything else as its string."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        v = value.item() if isinstance(value, np.generic) else value
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None
+        elif v is not None and not isinstance(v, bool | int | float | str):
+            v = str(v)
+        out[str(key)] = v
+    return out

@@ -1,0 +1,77 @@
+"""Where a scenario is on Earth: its incident frame and the WGS84 geometry of a drop.
+
+One place for what the Zenoh advisory shows and the MAVLink loop uploads as a fence, so
+the crew's keep-out and the drones' exclusion polygon are the same vertices:
+
+- :func:`incident_frame`: the scenario's :class:`mission.IncidentFrame` (origin at the fire
+  grid's north-west corner, its fire grid and airspace grid);
+- :func:`drop_geometry`: a drop's aim point, its axis of advance (:func:`sim.drops.axis_of_advance`,
+  fire-grid coordinates, converted to WGS84) and the keep-out polygon around that axis
+  (:func:`mission.aoa_exclusion` buffered by ``airspace.keepout_m``).
+
+``sim`` stands on ``mission`` (the ground floor: plain coordinates, no fires); this module is
+the glue from fire-world objects to those coordinates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from mission import AirspaceGrid, FireGrid, IncidentFrame, PolygonFence, aoa_exclusion
+from sim.drops import Drop, axis_of_advance
+from sim.scenario import Scenario
+
+__all__ = ["DropGeometry", "drop_geometry", "incident_frame"]
+
+LatLon = tuple[float, float]
+
+
+def incident_frame(scenario: Scenario) -> IncidentFrame:
+    """The scenario's incident frame.
+
+    :class:`mission.AirspaceGrid` puts level ``k`` at ``(k + 1) * level_m`` above ground, the
+    scenario at ``level0_alt_m + k * cell_m``; the two agree when ``level0_alt_m`` equals the
+    airspace ``cell_m`` (the defaults: 20 m), and a scenario where they differ is refused
+    with a :class:`ValueError` rather than flown at the wrong altitudes.
+    """
+    a = scenario.airspace
+    if a.level0_alt_m != a.cell_m:
+        raise ValueError(
+            f"airspace.level0_alt_m ({a.level0_alt_m:g} m) must equal airspace.cell_m "
+            f"({a.cell_m:g} m) for the incident frame's levels ((k + 1) x cell_m above ground)"
+        )
+    lat, lon, alt = scenario.origin
+    return IncidentFrame(
+        lat,
+        lon,
+        alt,
+        FireGrid(scenario.rows, scenario.cols, scenario.cell_m),
+        AirspaceGrid(a.rows, a.cols, a.cell_m, a.levels, a.cell_m),
+    )
+
+
+@dataclass(frozen=True)
+class DropGeometry:
+    """A drop on Earth: aim point, axis of advance and keep-out, (lat, lon) degrees.
+
+    ``keepout`` is the exclusion :class:`mission.PolygonFence` to upload to the drones; its
+    ``vertices`` (quantised to 1e-7 degrees as MAVLink carries them) are what the advisory
+    publishes.
+    """
+
+    aim: LatLon
+    aoa_from: LatLon
+    aoa_to: LatLon
+    keepout: PolygonFence
+
+
+def drop_geometry(
+    drop: Drop, scenario: Scenario, frame: IncidentFrame | None = None
+) -> DropGeometry:
+    """The WGS84 geometry of ``drop`` (``frame`` defaults to :func:`incident_frame`)."""
+    frame = frame or incident_frame(scenario)
+    (r0, c0), (r1, c1) = axis_of_advance(drop, scenario)
+    lat, lon = frame.fire_to_geodetic([drop.row, r0, r1], [drop.col, c0, c1])
+    start, end = (float(lat[1]), float(lon[1])), (float(lat[2]), float(lon[2]))
+    keepout = aoa_exclusion(frame.local, start, end, scenario.airspace.keepout_m)
+    return DropGeometry((float(lat[0]), float(lon[0])), start, end, keepout)
