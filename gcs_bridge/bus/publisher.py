@@ -211,10 +211,9 @@ class IncidentPublisher:
                     self._counts["acks_malformed"] += 1
                     n = self._counts["acks_malformed"]
                 if n <= _LOGGED_MALFORMED:
-                    more = " (further malformed acks are counted, not logged)"
-                    log.warning(
-                        "skipped an ack on %s: %s%s", key, exc, more if n == _LOGGED_MALFORMED else ""
-                    )
+                    last = n == _LOGGED_MALFORMED
+                    more = " (further malformed acks are counted, not logged)" if last else ""
+                    log.warning("skipped an ack on %s: %s%s", key, exc, more)
 
     def _read_ack(self, key: str, data: bytes | None, received: float) -> dict[str, Any]:
         if data is None:

@@ -75,7 +75,7 @@ def test_a_payload_receivers_would_skip_is_refused_and_not_sent(publisher):
     wrong_size = {**belief(1), "rows": 3}
     with pytest.raises(PayloadError, match="rows x cols"):
         publisher.publish(wrong_size)
-    with pytest.raises(PayloadError, match="does not publish wildfire.ack"):
+    with pytest.raises(PayloadError, match=r"does not publish wildfire\.ack"):
         publisher.publish(ack_payload("alpha", 15, "2026-01-01T00:00:00Z"))
     with pytest.raises(PayloadError, match="key chunk"):
         publisher.publish(aircraft_payload(1, "uas/1", "uas", 37.0, -122.0, 50.0))
@@ -174,7 +174,8 @@ def test_the_liveliness_token_is_deleted_when_the_publisher_process_is_killed(en
 def test_acks_are_recorded_with_crew_drop_and_times(publisher, gcs, tablet):
     # the ack subscriber is there before the tablet connects: its first put is routed
     crew = tablet()
-    crew.put(KEYS.ack("alpha"), encode(ack_payload("alpha", 15, "2026-07-01T12:00:03Z", t_min=13.5)))
+    ack = ack_payload("alpha", 15, "2026-07-01T12:00:03Z", t_min=13.5)
+    crew.put(KEYS.ack("alpha"), encode(ack))
     assert wait_until(lambda: publisher.acks())
     assert publisher.acks() == [
         {
@@ -211,9 +212,7 @@ def _fuzz_payloads(rng: np.random.Generator) -> list[tuple[str, bytes]]:
     return [(KEYS.ack("bravo"), c) for c in cases] + [(KEYS.ack("bravo"), encode(good))]
 
 
-def test_fuzzed_acks_are_counted_and_skipped_and_the_publisher_carries_on(
-    publisher, gcs, tablet
-):
+def test_fuzzed_acks_are_counted_and_skipped_and_the_publisher_carries_on(publisher, gcs, tablet):
     fuzzer = tablet()
     sent = _fuzz_payloads(np.random.default_rng(7))
     # BLOCK: the default (DROP) would shed the puts queued behind the 2 MB one
