@@ -223,6 +223,28 @@ def test_the_crews_acknowledgement_is_recorded(episode):
     assert episode.counters["acks_received"] == 1 and episode.counters["acks_malformed"] == 0
 
 
+def test_telemetry_aircraft_are_published_as_given(episode, gcs, tablet):
+    inbox = subscribe(tablet(), gcs)
+    bus = EpisodePublisher(IncidentPublisher(gcs, KEYS), episode.scenario)
+    heli = {"id": "helicopter-1", "kind": "helicopter", "lat": 37.4268, "lon": -122.1688}
+    telemetry = [{**heli, "alt_m": np.float32(75.5), "link": "ok", "mission_progress": 0.5}]
+    bus.on_minute(episode.records[16], telemetry)
+    assert inbox.wait(lambda m: any(x.key == KEYS.status for x in m))
+    (p,) = [decode(m.data) for m in inbox.on(KEYS.aircraft("helicopter-1"))]
+    assert p == {
+        "schema": "wildfire.aircraft/1",
+        "t_min": 16,
+        **heli,
+        "alt_m": 75.5,
+        "link": "ok",
+        "mission_progress": 0.5,
+    }
+    assert inbox.on(KEYS.aircraft("uas-1")) == []  # the telemetry replaces the cells
+    with pytest.raises(ValueError, match="kind"):
+        bus.on_aircraft(16.5, [{**heli, "kind": "glider", "alt_m": 70.0}])
+    bus.close()
+
+
 def test_open_listens_where_told_and_close_withdraws_the_token(tablet, endpoint):
     bus = EpisodePublisher.open(load_case(1, "moderate"), incident=KEYS.incident, listen=[endpoint])
     watch = TokenWatch(tablet(), KEYS.alive)

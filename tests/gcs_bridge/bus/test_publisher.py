@@ -228,10 +228,13 @@ def test_fuzzed_acks_are_counted_and_skipped_and_the_publisher_carries_on(publis
     assert counts["acks_received"] == 1 and counts["acks_malformed"] == len(sent) - 1
     assert counts["callback_errors"] == 0 and counts["acks_dropped"] == 0
     assert [a["crew"] for a in publisher.acks()] == ["bravo"]
-    # still publishing and answering
+    # still publishing and answering, garbage queries too
     publisher.publish(belief(5))
     replies = list(fuzzer.get(KEYS.belief, timeout=2.0))
     assert [decode(r.ok.payload.to_bytes())["t_min"] for r in replies] == [5]
+    odd = fuzzer.get(f"{KEYS.all}?x=%00;;=&", payload=sent[-2][1], timeout=2.0)
+    assert [str(r.ok.key_expr) for r in odd] == [KEYS.belief]
+    assert publisher.counters()["callback_errors"] == 0
 
 
 def test_acks_beyond_the_queue_bound_are_dropped_and_counted(publisher, tablet, monkeypatch):
