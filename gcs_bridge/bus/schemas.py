@@ -40,6 +40,7 @@ __all__ = [
     "decode_grid",
     "encode",
     "encode_grid",
+    "incident_payload",
     "status_payload",
 ]
 
@@ -50,6 +51,7 @@ SCHEMAS: dict[str, int] = {
     "aircraft": 1,
     "status": 1,
     "ack": 1,
+    "incident": 1,
 }
 #: anything larger is refused before parsing (a 100x100 belief is about 40 KB)
 MAX_PAYLOAD_BYTES = 1_000_000
@@ -97,6 +99,11 @@ class Keys:
     def status(self) -> str:
         return f"{self.root}/status"
 
+    @property
+    def info(self) -> str:
+        """The incident's static description (``wildfire.incident/1``: grid, high-value areas)."""
+        return f"{self.root}/incident"
+
     def aircraft(self, aircraft_id: str = "*") -> str:
         return f"{self.root}/aircraft/{aircraft_id}"
 
@@ -114,7 +121,7 @@ class Keys:
         if not key.startswith(prefix):
             return None
         head = key[len(prefix) :].split("/", 1)
-        if head[0] in ("belief", "advisory", "status") and len(head) == 1:
+        if head[0] in ("belief", "advisory", "status", "incident") and len(head) == 1:
             return head[0]
         if head[0] in ("aircraft", "ack") and len(head) == 2 and head[1]:
             return head[0]
@@ -276,6 +283,39 @@ def ack_payload(crew: str, drop_t_min: int, utc: str, t_min: float | None = None
     }
 
 
+def incident_payload(
+    name: str,
+    *,
+    origin: tuple[float, float, float],
+    rows: int,
+    cols: int,
+    cell_m: float,
+    areas: Sequence[Mapping[str, Any]] = (),
+    t_min: int = 0,
+) -> dict[str, Any]:
+    """What does not change during an incident, published once (and kept by the ground
+    station's queryable): its name, the fire grid (as in the belief) and the high-value
+    areas, each ``{"name", "value", "rows": [first, last], "cols": [first, last]}`` in
+    fire-grid cells (inclusive bounds, :class:`sim.spec.ResourceArea`)."""
+    return {
+        **_head("incident", t_min),
+        "name": name,
+        "rows": int(rows),
+        "cols": int(cols),
+        "cell_m": float(cell_m),
+        "origin": {**_latlon(origin[0], origin[1]), "alt_m": float(origin[2])},
+        "areas": [
+            {
+                "name": str(a["name"]),
+                "value": float(a["value"]),
+                "rows": [int(a["rows"][0]), int(a["rows"][1])],
+                "cols": [int(a["cols"][0]), int(a["cols"][1])],
+            }
+            for a in areas
+        ],
+    }
+
+
 def encode(payload: Mapping[str, Any]) -> bytes:
     return json.dumps(payload, separators=(",", ":"), allow_nan=False).encode("utf-8")
 
@@ -350,7 +390,8 @@ def _polygon(obj: Any, where: str) -> None:
         _point({"lat": v[0], "lon": v[1]}, where)
 
 
-def _check_belief(obj: dict[str, Any]) -> None:
+def _check_grid(obj: dict[str, Any]) -> int:
+    """Check ``rows``, ``cols``, ``cell_m`` and ``origin``; the number of cells."""
     _number(obj, "rows", lo=1, hi=10_000)
     _number(obj, "cols", lo=1, hi=10_000)
     if not all(isinstance(obj[k], int) for k in ("rows", "cols")):
@@ -360,6 +401,11 @@ def _check_belief(obj: dict[str, Any]) -> None:
         raise PayloadError(f"grid of {n} cells is over {MAX_GRID_CELLS}")
     _number(obj, "cell_m", lo=0.01, hi=10_000)
     _point(obj.get("origin"), "'origin'")
+    return n
+
+
+def _check_belief(obj: dict[str, Any]) -> None:
+    n = _check_grid(obj)
     for field in ("burning", "uncertainty", "fuel"):
         raw = obj.get(field)
         if not isinstance(raw, str):
@@ -434,10 +480,33 @@ def _check_ack(obj: dict[str, Any]) -> None:
     _string(obj, "utc", 40)
 
 
+def _check_incident(obj: dict[str, Any]) -> None:
+    _string(obj, "name", 200)
+    _check_grid(obj)
+    areas = obj.get("areas")
+    if not isinstance(areas, list) or len(areas) > 64:
+        raise PayloadError("'areas' must be a list of at most 64 areas")
+    for i, a in enumerate(areas):
+        if not isinstance(a, Mapping):
+            raise PayloadError(f"areas[{i}] must be an object")
+        _string(a, "name", 200)
+        _number(a, "value", lo=-1e9, hi=1e9)
+        for axis in ("rows", "cols"):
+            span, size = a.get(axis), obj[axis]
+            if not (
+                isinstance(span, list)
+                and len(span) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) for v in span)
+                and 0 <= span[0] <= span[1] < size
+            ):
+                raise PayloadError(f"areas[{i}].{axis} must be [first, last] cells inside the grid")
+
+
 _CHECKS = {
     "belief": _check_belief,
     "advisory": _check_advisory,
     "aircraft": _check_aircraft,
     "status": _check_status,
     "ack": _check_ack,
+    "incident": _check_incident,
 }

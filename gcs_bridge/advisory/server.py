@@ -1,0 +1,185 @@
+"""The endpoint's HTTP side: the crew's page, its Server-Sent Events and the exports.
+
+Routes: ``/`` (the page; ``/app.js``, ``/app.css``: every asset is served from here, a
+cockpit has no internet), ``/events`` (Server-Sent Events: a ``hello`` with the crew's
+name, then every accepted payload and every change of the ground station's liveliness as
+they happen, a ``clock`` every second), ``/state.json``, ``/perimeter.geojson``,
+``/keepout.geojson``, ``/cot.xml``, ``/healthz`` and ``POST /ack`` (the acknowledge-drop
+button; JSON only, so a page of another origin cannot send it).
+
+A stdlib :class:`~http.server.ThreadingHTTPServer`: one thread per connection, which for
+the one or two tablets of a crew is plenty, and no dependency to install on the aircraft's
+laptop. Each event stream sends only the latest payload of each key that changed since its
+last write, so a slow tablet skips stale maps instead of falling behind.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from importlib import resources
+from typing import Any
+
+from gcs_bridge.advisory.cot import cot_xml
+from gcs_bridge.advisory.exports import keepout_geojson, perimeter_geojson
+from gcs_bridge.advisory.link import BusLink
+from gcs_bridge.advisory.store import StateStore, entry_event
+from gcs_bridge.bus.session import BusError
+
+__all__ = ["AdvisoryServer"]
+
+log = logging.getLogger(__name__)
+
+STATIC = {
+    "/": ("index.html", "text/html; charset=utf-8"),
+    "/index.html": ("index.html", "text/html; charset=utf-8"),
+    "/app.js": ("app.js", "text/javascript; charset=utf-8"),
+    "/app.css": ("app.css", "text/css; charset=utf-8"),
+}
+CLOCK_S = 1.0  # how often an idle event stream sends the time (keeps the page's age current)
+MAX_BODY = 4096
+
+
+def _static(name: str) -> bytes:
+    return resources.files("gcs_bridge.advisory").joinpath("static", name).read_bytes()
+
+
+class AdvisoryServer(ThreadingHTTPServer):
+    """The HTTP server of one endpoint; ``serve_forever`` in a thread, ``shutdown`` to stop."""
+
+    daemon_threads = True
+    allow_reuse_address = True
+
+    def __init__(self, address: tuple[str, int], store: StateStore, link: BusLink | None) -> None:
+        self.store = store
+        self.link = link
+        self.stopping = threading.Event()
+        self.assets = {path: (_static(name), ctype) for path, (name, ctype) in STATIC.items()}
+        super().__init__(address, _Handler)
+
+    @property
+    def url(self) -> str:
+        host, port = self.server_address[:2]
+        return f"http://{host}:{port}"
+
+    def shutdown(self) -> None:
+        self.stopping.set()
+        super().shutdown()
+
+
+class _Handler(BaseHTTPRequestHandler):
+    server: AdvisoryServer
+    protocol_version = "HTTP/1.1"
+
+    def log_message(self, format: str, *args: Any) -> None:
+        log.debug("%s %s", self.address_string(), format % args)
+
+    # -- helpers -------------------------------------------------------------------------
+
+    def _send(self, body: bytes, ctype: str, status: HTTPStatus = HTTPStatus.OK) -> None:
+        self.send_response(status)
+        self.send_header("Content-Type", ctype)
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Cache-Control", "no-store")
+        self.send_header("X-Content-Type-Options", "nosniff")
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+
+    def _json(self, obj: Any, status: HTTPStatus = HTTPStatus.OK, ctype: str = "application/json"):
+        self._send(json.dumps(obj, separators=(",", ":")).encode(), ctype, status)
+
+    # -- routes --------------------------------------------------------------------------
+
+    def do_HEAD(self) -> None:
+        self.do_GET()
+
+    def do_GET(self) -> None:
+        path = self.path.split("?", 1)[0]
+        store = self.server.store
+        if path in self.server.assets:
+            body, ctype = self.server.assets[path]
+            self._send(body, ctype)
+        elif path == "/events":
+            self._events()
+        elif path == "/state.json":
+            self._json(store.snapshot())
+        elif path == "/perimeter.geojson":
+            self._json(perimeter_geojson(store), ctype="application/geo+json")
+        elif path == "/keepout.geojson":
+            self._json(keepout_geojson(store), ctype="application/geo+json")
+        elif path == "/cot.xml":
+            self._send(cot_xml(store), "application/xml; charset=utf-8")
+        elif path == "/healthz":
+            link = store.link
+            self._json(
+                {
+                    "ok": True,
+                    "zenoh": self.server.link is not None and self.server.link.connected,
+                    "ground_station_alive": link.alive,
+                    "accepted": store.accepted,
+                    "rejected": store.rejected,
+                }
+            )
+        else:
+            self._json({"error": "not found"}, HTTPStatus.NOT_FOUND)
+
+    def do_POST(self) -> None:
+        if self.path.split("?", 1)[0] != "/ack":
+            self._json({"error": "not found"}, HTTPStatus.NOT_FOUND)
+            return
+        if self.headers.get_content_type() != "application/json":
+            self._json({"error": "send application/json"}, HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
+            return
+        try:
+            length = int(self.headers.get("Content-Length", "0"))
+            if not 0 < length <= MAX_BODY:
+                raise ValueError("bad length")
+            body = json.loads(self.rfile.read(length))
+            drop_t_min = body["drop_t_min"]
+            if isinstance(drop_t_min, bool) or not isinstance(drop_t_min, int):
+                raise ValueError("drop_t_min must be an integer")
+        except (ValueError, KeyError, TypeError) as exc:
+            self.close_connection = True
+            self._json({"error": f"bad acknowledgement: {exc}"}, HTTPStatus.BAD_REQUEST)
+            return
+        link = self.server.link
+        try:
+            if link is None:
+                raise BusError("no Zenoh session")
+            payload = link.acknowledge(drop_t_min)
+        except BusError as exc:
+            self._json({"error": str(exc)}, HTTPStatus.SERVICE_UNAVAILABLE)
+            return
+        self._json({"sent": payload, "key": self.server.store.keys.ack(link.crew)})
+
+    def _events(self) -> None:
+        store, server = self.server.store, self.server
+        self.send_response(HTTPStatus.OK)
+        self.send_header("Content-Type", "text/event-stream")
+        self.send_header("Cache-Control", "no-store")
+        self.send_header("X-Accel-Buffering", "no")
+        self.end_headers()
+        self.close_connection = True
+        crew = server.link.crew if server.link is not None else None
+        hello = {"incident": store.keys.incident, "crew": crew}
+        seen = 0
+        try:
+            self._event("hello", json.dumps(hello))
+            while not server.stopping.is_set():
+                seen, entries, link = store.changes(seen)
+                self._event("clock", json.dumps({"now": store.now()}))
+                if link is not None:
+                    self._event("link", json.dumps(link.as_json()))
+                for entry in entries:
+                    self._event("entry", entry_event(entry))
+                self.wfile.flush()
+                store.wait(seen, CLOCK_S)
+        except (BrokenPipeError, ConnectionResetError, TimeoutError):
+            return
+
+    def _event(self, name: str, data: str) -> None:
+        self.wfile.write(f"event: {name}\ndata: {data}\n\n".encode())

@@ -1,0 +1,112 @@
+"""``wildfire-gcs advisory``: the crew's tablet page, fed by the ground station over Zenoh.
+
+Connects to ``tcp/127.0.0.1:7447`` (where ``wildfire-gcs run`` listens) unless told
+otherwise, serves the page on ``http://127.0.0.1:8080`` and runs until Ctrl-C. A
+``--zenoh-config`` in client mode (the secured tablet configuration of
+docs/zenoh-security.md) keeps trying to reach the ground station every second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import logging
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from gcs_bridge.cli._common import CliError
+
+
+def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None:
+    p = sub.add_parser(name, help=help_text, description=help_text)
+    p.add_argument(
+        "--zenoh-connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="Zenoh endpoint of the ground station (default tcp/127.0.0.1:7447)",
+    )
+    p.add_argument(
+        "--zenoh-listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="also listen on this Zenoh endpoint (default tcp/127.0.0.1:0)",
+    )
+    p.add_argument(
+        "--zenoh-config",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="Zenoh JSON5 configuration (TLS, user/password): docs/zenoh/",
+    )
+    p.add_argument("--incident", default="demo", help="incident id (default demo)")
+    p.add_argument("--crew", default="crew1", help="this tablet's name, for its ack key")
+    p.add_argument("--host", default="127.0.0.1", help="HTTP address (default loopback only)")
+    p.add_argument("--port", type=int, default=8080, help="HTTP port (default 8080)")
+    p.add_argument("--verbose", action="store_true", help="log every skipped payload and request")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from gcs_bridge.advisory import AdvisoryServer, BusLink, StateStore
+    from gcs_bridge.bus.schemas import Keys
+    from gcs_bridge.bus.session import DEFAULT_ENDPOINT, BusError, open_session, session_config
+
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(asctime)s %(levelname)s %(message)s",
+        stream=sys.stderr,
+    )
+    try:
+        keys = Keys(args.incident)
+    except ValueError as exc:
+        raise CliError(f"--incident: {exc}") from None
+    if not args.crew or set("/*$?# ") & set(args.crew):
+        raise CliError(f"--crew must be a name without / * $ ? # or spaces, got {args.crew!r}")
+    if not 0 <= args.port <= 65535:
+        raise CliError(f"--port must be 0-65535, got {args.port}")
+    zenoh_args = {
+        "listen": args.zenoh_listen,
+        "connect": args.zenoh_connect,
+        "config_file": args.zenoh_config,
+        "default_connect": (DEFAULT_ENDPOINT,),
+    }
+    try:
+        conf = session_config(**zenoh_args)  # a bad file or endpoint fails here, before anything
+    except BusError as exc:
+        raise CliError(str(exc)) from None
+    client = '"client"' in (conf.get_json("mode") or "")
+    store = StateStore(keys)
+    link = BusLink(lambda: open_session(**zenoh_args), store, args.crew, retry=client)
+    try:
+        server = AdvisoryServer((args.host, args.port), store, link)
+    except OSError as exc:
+        what = "is in use" if exc.errno == errno.EADDRINUSE else f"cannot be used ({exc.strerror})"
+        raise CliError(f"--host {args.host} --port {args.port}: the address {what}") from None
+    try:
+        link.start()
+    except BusError as exc:
+        server.server_close()
+        raise CliError(str(exc)) from None
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    thread = threading.Thread(target=server.serve_forever, name="advisory-http", daemon=True)
+    thread.start()
+    print(
+        f"wildfire-gcs advisory: incident {keys.incident}, crew {args.crew}: {server.url}/",
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        while not stop.wait(0.5):
+            pass
+    finally:
+        server.shutdown()
+        server.server_close()
+        link.close()
+    print("wildfire-gcs advisory: stopped", file=sys.stderr)
+    return 0
