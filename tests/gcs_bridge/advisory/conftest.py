@@ -1,0 +1,81 @@
+"""Fixtures: a test ground station on a free loopback port and an endpoint connected to it."""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import pytest
+
+from gcs_bridge.advisory import AdvisoryServer, BusLink, StateStore
+from gcs_bridge.bus.schemas import Keys
+from gcs_bridge.bus.session import open_session
+from tests.gcs_bridge.advisory.feed import Minute, episode_minutes
+from tests.gcs_bridge.advisory.publisher import GroundStation, free_port
+
+
+@dataclass
+class Endpoint:
+    store: StateStore
+    link: BusLink
+    server: AdvisoryServer
+
+    @property
+    def url(self) -> str:
+        return self.server.url
+
+
+@pytest.fixture(scope="session")
+def minutes() -> tuple[Minute, ...]:
+    return episode_minutes()
+
+
+@pytest.fixture
+def zenoh_endpoint() -> str:
+    return f"tcp/127.0.0.1:{free_port()}"
+
+
+@pytest.fixture
+def gcs(zenoh_endpoint: str) -> Iterator[GroundStation]:
+    station = GroundStation(zenoh_endpoint)
+    yield station
+    with contextlib.suppress(Exception):  # a test closed it already
+        station.close()
+
+
+def start_endpoint(zenoh_endpoint: str, crew: str = "crew1", **link_kw) -> Endpoint:
+    store = StateStore(Keys("demo"))
+    link = BusLink(lambda: open_session(connect=[zenoh_endpoint]), store, crew, **link_kw)
+    link.start()
+    server = AdvisoryServer(("127.0.0.1", 0), store, link)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return Endpoint(store, link, server)
+
+
+def stop_endpoint(ep: Endpoint) -> None:
+    ep.server.shutdown()
+    ep.server.server_close()
+    ep.link.close()
+
+
+@pytest.fixture
+def endpoint(zenoh_endpoint: str) -> Iterator[Endpoint]:
+    ep = start_endpoint(zenoh_endpoint)
+    yield ep
+    stop_endpoint(ep)
+
+
+def until(store: StateStore, pred: Callable[[], bool], timeout: float = 15.0) -> None:
+    """Block until ``pred()`` holds, woken by every change of the store (no sleeping)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        seq = store.seq
+        if pred():
+            return
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise AssertionError("the endpoint never reached the expected state")
+        store.wait(seq, min(left, 0.25))

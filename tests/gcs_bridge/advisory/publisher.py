@@ -1,0 +1,90 @@
+"""A small ground station for the endpoint's tests, until the bus branch's publisher lands.
+
+It does what the real one does on the wire (gcs_bridge.bus): puts JSON payloads on the
+incident's keys, keeps the latest of each and answers queries on ``wildfire/<incident>/**``
+with them, holds the liveliness token ``wildfire/<incident>/alive/gcs`` while open, and
+records the acknowledgements that arrive on ``ack/*``. Real Zenoh sessions, listening on a
+loopback endpoint (optionally with a ``--zenoh-config`` file, e.g. the secured one).
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from gcs_bridge.bus.schemas import ENCODING, Keys, encode
+from gcs_bridge.bus.session import open_session
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class GroundStation:
+    """Publisher + queryable cache + liveliness token + ack recorder on one session."""
+
+    def __init__(
+        self, endpoint: str, incident: str = "demo", config_file: Path | None = None
+    ) -> None:
+        self.endpoint = endpoint
+        self.keys = Keys(incident)
+        self.session = open_session(listen=[endpoint], config_file=config_file)
+        self.latest: dict[str, bytes] = {}
+        self.received: list[tuple[str, bytes]] = []  # everything its subscriber saw
+        self.acks: list[tuple[str, bytes]] = []
+        self.acked = threading.Event()
+        self._lock = threading.Lock()
+        self._queryable = self.session.declare_queryable(self.keys.all, self._on_query)
+        self._subscriber = self.session.declare_subscriber(self.keys.all, self._on_sample)
+        self._token = self.session.liveliness().declare_token(self.keys.alive)
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        with self._lock:
+            items = list(self.latest.items())
+        for key, data in items:
+            if zenoh.KeyExpr(key).intersects(query.key_expr):
+                query.reply(key, data, encoding=ENCODING)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        key, data = str(sample.key_expr), sample.payload.to_bytes()
+        with self._lock:
+            self.received.append((key, data))
+            if self.keys.schema_of(key) == "ack":
+                self.acks.append((key, data))
+                self.acked.set()
+
+    def put(self, key: str, payload: Mapping[str, Any] | bytes, *, cache: bool = True) -> None:
+        data = payload if isinstance(payload, bytes) else encode(payload)
+        if cache:
+            with self._lock:
+                self.latest[key] = data
+        self.session.put(key, data, encoding=ENCODING)
+
+    def put_all(self, payloads: Mapping[str, Mapping[str, Any]]) -> None:
+        for key, p in payloads.items():
+            self.put(key, p)
+
+    def own(self, keys: Iterable[str]) -> list[bytes]:
+        """What this session's own subscriber received on ``keys`` from others."""
+        wanted = set(keys)
+        with self._lock:
+            return [d for k, d in self.received if k in wanted]
+
+    def close(self) -> None:
+        self._token.undeclare()
+        self._queryable.undeclare()
+        self._subscriber.undeclare()
+        self.session.close()
+
+    def __enter__(self) -> GroundStation:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
