@@ -26,7 +26,13 @@ RUN_ARGS ?= --no-mavlink --no-zenoh --case 1 --spread moderate --surveillance un
 run: $(STAMP)
 	$(BIN)/wildfire-gcs run $(RUN_ARGS)
 
-test: $(TEST_STAMP)
+# The advisory page's tests drive Debian's Chromium through playwright (no browser download).
+CHROMIUM := /usr/bin/chromium
+$(CHROMIUM):
+	apt-get install -y --no-install-recommends chromium || \
+		(apt-get update && apt-get install -y --no-install-recommends chromium)
+
+test: $(TEST_STAMP) | $(CHROMIUM)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 

@@ -129,6 +129,7 @@
       ctx.fillText(`${a.id} ${Math.round(a.alt_m)} m`, x + sz + 4, y + sz);
     }
     window.advisory.draws++;
+    if (!window.advisory.firstDraw) window.advisory.firstDraw = performance.now();
     if (typeof p.sent_unix_ms === "number") window.advisory.latencies.push(Date.now() - p.sent_unix_ms);
     updatePanel();
   }

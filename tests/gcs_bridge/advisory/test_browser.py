@@ -1,0 +1,149 @@
+"""The crew's page in Debian's headless Chromium (playwright), against real Zenoh sessions.
+
+Screenshots go to ``test-artifacts/`` (ignored by git): the tablet at 1280x800 and a phone.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from gcs_bridge.bus.schemas import Keys, encode
+from tests.gcs_bridge.advisory.conftest import until
+from tests.gcs_bridge.advisory.publisher import GroundStation
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+ARTIFACTS = Path(__file__).resolve().parents[3] / "test-artifacts"
+KEYS = Keys("demo")
+
+pytestmark = pytest.mark.skipif(
+    not os.access(CHROMIUM, os.X_OK), reason="needs Debian's chromium (make test installs it)"
+)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser) -> Iterator[object]:
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    p = context.new_page()
+    yield p
+    context.close()
+
+
+def _shot(page, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / f"advisory-{name}.png"))
+
+
+def _ready(gcs, endpoint, payloads) -> None:
+    gcs.put_all(payloads)
+    until(endpoint.store, lambda: endpoint.store.link.alive)
+    store = endpoint.store
+    until(store, lambda: all((e := store.get(k)) and e.payload == p for k, p in payloads.items()))
+
+
+def test_the_map_is_drawn_within_a_second_of_loading_and_follows_updates(
+    gcs, endpoint, minutes, page
+):
+    _ready(gcs, endpoint, minutes[28].payloads)
+    page.goto(endpoint.url + "/")
+    page.wait_for_function("window.advisory && window.advisory.draws > 0", timeout=5000)
+    assert page.evaluate("window.advisory.firstDraw") < 1000  # ms after navigation start
+    assert page.locator("#t-min").inner_text() == "28"
+    assert page.locator("#map-empty").is_hidden() and page.locator("#lost").is_hidden()
+    assert "LINE" in page.locator("#drop-info").inner_text()
+    assert page.locator("#dispatch").is_hidden()
+    gcs.put_all(minutes[33].payloads)
+    page.wait_for_function("document.getElementById('t-min').textContent === '33'")
+    assert "POINT" in page.locator("#drop-info").inner_text()
+    assert page.locator("#dispatch").is_visible()  # early dispatch recommended from t = 30
+    _shot(page, "tablet-1280x800")
+    page.locator("#toggle-unc").click()
+    assert page.locator("#toggle-unc").get_attribute("aria-pressed") == "true"
+    _shot(page, "tablet-uncertainty")
+
+
+def test_ground_station_lost_shows_and_clears_when_it_returns(
+    zenoh_endpoint, endpoint, minutes, page
+):
+    first = GroundStation(zenoh_endpoint)
+    _ready(first, endpoint, minutes[20].payloads)
+    page.goto(endpoint.url + "/")
+    page.wait_for_function("document.getElementById('t-min').textContent === '20'")
+    assert page.locator("#lost").is_hidden()
+    first.close()
+    page.locator("#lost").wait_for(state="visible")
+    assert "GROUND STATION LOST" in page.locator("#lost").inner_text()
+    assert page.locator("#ack").is_disabled()
+    _shot(page, "ground-station-lost")
+    second = GroundStation(zenoh_endpoint)
+    try:
+        second.latest = {k: encode(p) for k, p in minutes[22].payloads.items()}
+        page.locator("#lost").wait_for(state="hidden")
+        page.wait_for_function("document.getElementById('t-min').textContent === '22'")
+    finally:
+        second.close()
+
+
+def test_the_countdown_moves(gcs, endpoint, minutes, page):
+    _ready(gcs, endpoint, minutes[18].payloads)  # the drop of minute 20 is advised
+    page.goto(endpoint.url + "/")
+    page.wait_for_function("document.getElementById('countdown').textContent !== '--:--'")
+    first = page.locator("#countdown").inner_text()
+    assert first <= "02:00"
+    page.wait_for_function(
+        f"document.getElementById('countdown').textContent !== '{first}'", timeout=5000
+    )
+    assert page.locator("#countdown").inner_text() < first
+
+
+def test_the_acknowledge_button_publishes_on_zenoh(gcs, endpoint, minutes, page):
+    _ready(gcs, endpoint, minutes[18].payloads)
+    page.goto(endpoint.url + "/")
+    button = page.locator("#ack")
+    page.wait_for_function("!document.getElementById('ack').disabled")
+    box = button.bounding_box()
+    assert box["height"] >= 60 and box["width"] >= 200  # a large touch target
+    button.click()
+    assert gcs.acked.wait(10)
+    key, _ = gcs.acks[0]
+    assert key == KEYS.ack("crew1")
+    page.wait_for_function("document.getElementById('ack').textContent === 'DROP ACKNOWLEDGED'")
+    assert "sent for the drop at t = 20" in page.locator("#ack-status").inner_text()
+
+
+def test_the_page_fits_a_phone(gcs, endpoint, minutes, browser):
+    _ready(gcs, endpoint, minutes[30].payloads)
+    context = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True)
+    try:
+        page = context.new_page()
+        page.goto(endpoint.url + "/")
+        page.wait_for_function("window.advisory && window.advisory.draws > 0")
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= 390  # no sideways scrolling
+        assert page.locator("#ack").bounding_box()["width"] > 300
+        _shot(page, "phone")
+    finally:
+        context.close()
