@@ -1,0 +1,107 @@
+"""The secured configuration of docs/zenoh/ over real Zenoh sessions (TLS, user/password,
+access control), with certificates made at test time by docs/zenoh/make-certs.sh."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from gcs_bridge.advisory import BusLink, StateStore
+from gcs_bridge.bus import schemas
+from gcs_bridge.bus.schemas import Keys, encode
+from gcs_bridge.bus.session import open_session
+from tests.gcs_bridge.advisory.conftest import until
+from tests.gcs_bridge.advisory.publisher import GroundStation, free_port
+
+DOCS = Path(__file__).resolve().parents[3] / "docs" / "zenoh"
+KEYS = Keys("demo")
+
+pytestmark = pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl CLI")
+
+
+@pytest.fixture
+def secured(tmp_path, monkeypatch):
+    """docs/zenoh/ copied to a fresh folder with new certificates; the cwd for relative paths."""
+    work = tmp_path / "zenoh"
+    shutil.copytree(DOCS, work)
+    subprocess.run(["sh", "make-certs.sh"], cwd=work, check=True, capture_output=True)
+    bad = (work / "tablet-crew1.json5").read_text()
+    (work / "tablet-wrong.json5").write_text(bad.replace("change-me-crew1", "guessed"))
+    (work / "tablet-anonymous.json5").write_text(
+        bad.replace('auth: { usrpwd: { user: "crew1", password: "change-me-crew1" } },', "")
+    )
+    monkeypatch.chdir(work)
+    endpoint = f"tls/127.0.0.1:{free_port()}"
+    gcs = GroundStation(endpoint, config_file=Path("gcs.json5"))
+    links: list[BusLink] = []
+
+    def tablet(config: str, crew: str) -> BusLink:
+        store = StateStore(KEYS)
+        link = BusLink(
+            lambda: open_session(connect=[endpoint], config_file=Path(config)),
+            store,
+            crew,
+            retry=True,
+            retry_period_s=0.2,
+        )
+        link.start()
+        links.append(link)
+        return link
+
+    yield gcs, tablet, endpoint
+    for link in links:
+        link.close()
+    gcs.close()
+
+
+def test_an_authorised_tablet_gets_the_incident_and_its_ack_goes_through(secured, minutes):
+    gcs, tablet, _ = secured
+    gcs.put_all(minutes[20].payloads)
+    crew1 = tablet("tablet-crew1.json5", "crew1")
+    until(crew1.store, lambda: crew1.store.link.alive)
+    until(crew1.store, lambda: crew1.store.get(KEYS.belief) is not None)  # by the late-joiner get
+    crew1.acknowledge(20)
+    assert gcs.acked.wait(10)
+    assert schemas.decode(gcs.acks[0][1], "ack")["crew"] == "crew1"
+
+
+def test_a_tablet_with_no_or_wrong_credentials_receives_nothing(secured, minutes):
+    gcs, tablet, _ = secured
+    wrong = tablet("tablet-wrong.json5", "crew1")
+    anonymous = tablet("tablet-anonymous.json5", "crew1")
+    good = tablet("tablet-crew1.json5", "crew1")
+    gcs.put_all(minutes[21].payloads)
+    until(good.store, lambda: good.store.link.alive)
+    gcs.put_all(minutes[22].payloads)  # live, after the good tablet's subscriptions are up
+    until(good.store, lambda: (b := good.store.get(KEYS.belief)) and b.payload["t_min"] == 22)
+    for link in (wrong, anonymous):
+        assert not link.connected
+        assert link.store.snapshot()["keys"] == {} and not link.store.link.seen
+
+
+def test_a_belief_forged_with_a_tablets_credentials_reaches_nobody_but_its_ack_does(
+    secured, minutes
+):
+    gcs, tablet, endpoint = secured
+    crew2 = tablet("tablet-crew2.json5", "crew2")
+    gcs.put_all(minutes[25].payloads)
+    until(crew2.store, lambda: crew2.store.get(KEYS.belief) is not None)
+    forged_belief = dict(minutes[40].payloads[KEYS.belief], t_min=999)
+    forged_advisory = dict(minutes[40].payloads[KEYS.advisory], t_min=999)
+    ack = schemas.ack_payload("crew1", 25, "2026-12-15T20:00:00Z")
+    with open_session(connect=[endpoint], config_file=Path("tablet-crew1.json5")) as rogue:
+        rogue.put(KEYS.belief, encode(forged_belief))
+        rogue.put(KEYS.advisory, encode(forged_advisory))
+        rogue.put(KEYS.ack("crew2"), encode(schemas.ack_payload("crew2", 25, "x")))  # not its key
+        rogue.put(KEYS.ack("crew1"), encode(ack))  # sent last, on the same link
+        assert gcs.acked.wait(10)
+        until(crew2.store, lambda: crew2.store.get(KEYS.ack("crew1")) is not None)
+    # the ground station's subscriber saw its own puts and crew1's ack, nothing forged
+    assert all(b'"t_min":999' not in data for _, data in gcs.received)
+    assert [k for k, _ in gcs.acks] == [KEYS.ack("crew1")]
+    assert crew2.store.get(KEYS.belief).payload["t_min"] == 25
+    assert crew2.store.get(KEYS.advisory).payload["t_min"] == 25
+    assert crew2.store.get(KEYS.ack("crew2")) is None
