@@ -58,8 +58,10 @@ def session_config(
         _set(conf, "scouting/gossip/enabled", False)
     if _get(conf, "connect/retry") is None:
         _set(conf, "connect/retry", {"period_init_ms": 100, "period_max_ms": retry_period_max_ms})
-    if listen or not isinstance(_get(conf, "listen/endpoints"), list):
-        # Zenoh's own default listens on every interface: ours stays on loopback
+    client = _get(conf, "mode") == "client"
+    if listen or (not client and not isinstance(_get(conf, "listen/endpoints"), list)):
+        # Zenoh's own default listens on every interface: ours stays on loopback (a client,
+        # such as the secured tablet, listens nowhere: it only connects)
         _set(conf, "listen/endpoints", list(listen or default_listen), what="--zenoh-listen")
     if connect or (default_connect and not _get(conf, "connect/endpoints")):
         _set(conf, "connect/endpoints", list(connect or default_connect), what="--zenoh-connect")

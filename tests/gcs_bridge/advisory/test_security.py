@@ -3,6 +3,7 @@ access control), with certificates made at test time by docs/zenoh/make-certs.sh
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 from gcs_bridge.advisory import BusLink, StateStore
 from gcs_bridge.bus import schemas
 from gcs_bridge.bus.schemas import Keys, encode
-from gcs_bridge.bus.session import open_session
+from gcs_bridge.bus.session import open_session, session_config
 from tests.gcs_bridge.advisory.conftest import until
 from tests.gcs_bridge.advisory.publisher import GroundStation, free_port
 
@@ -105,3 +106,13 @@ def test_a_belief_forged_with_a_tablets_credentials_reaches_nobody_but_its_ack_d
     assert crew2.store.get(KEYS.belief).payload["t_min"] == 25
     assert crew2.store.get(KEYS.advisory).payload["t_min"] == 25
     assert crew2.store.get(KEYS.ack("crew2")) is None
+
+
+def test_the_secured_tablet_listens_nowhere(secured):
+    """A client only connects: the loader adds no loopback listener of its own to it."""
+    conf = session_config(connect=["tls/127.0.0.1:1"], config_file=Path("tablet-crew1.json5"))
+    assert json.loads(conf.get_json("mode")) == "client"
+    listen = json.loads(conf.get_json("listen/endpoints"))
+    assert isinstance(listen, dict) and "client" not in listen  # Zenoh's per-mode defaults
+    peer = session_config(connect=["tcp/127.0.0.1:1"])
+    assert json.loads(peer.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
