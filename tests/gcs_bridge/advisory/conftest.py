@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -42,8 +41,7 @@ def zenoh_endpoint() -> str:
 def gcs(zenoh_endpoint: str) -> Iterator[GroundStation]:
     station = GroundStation(zenoh_endpoint)
     yield station
-    with contextlib.suppress(Exception):  # a test closed it already
-        station.close()
+    station.close()  # a no-op if the test closed it
 
 
 def start_endpoint(zenoh_endpoint: str, crew: str = "crew1", **link_kw) -> Endpoint:

@@ -78,6 +78,9 @@ class GroundStation:
             return [d for k, d in self.received if k in wanted]
 
     def close(self) -> None:
+        """Close the session (the liveliness token goes with it); a second call does nothing."""
+        if self.session.is_closed():
+            return
         self._token.undeclare()
         self._queryable.undeclare()
         self._subscriber.undeclare()

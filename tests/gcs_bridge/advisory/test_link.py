@@ -20,8 +20,11 @@ def test_a_late_endpoint_gets_the_latest_of_every_key_and_then_follows(
         gcs.put_all(m.payloads)
     ep = start_endpoint(zenoh_endpoint)
     try:
-        until(ep.store, lambda: ep.store.link.alive and ep.store.get(KEYS.advisory) is not None)
-        until(ep.store, lambda: ep.store.get(KEYS.belief).payload["t_min"] == 19)
+        latest = minutes[19].payloads
+        until(
+            ep.store, lambda: all((e := ep.store.get(k)) and e.payload == latest[k] for k in latest)
+        )
+        assert ep.store.link.alive
         assert ep.store.get(KEYS.info).payload["areas"][0]["name"] == "compound"
         gcs.put_all(minutes[20].payloads)
         until(ep.store, lambda: ep.store.get(KEYS.belief).payload["t_min"] == 20)

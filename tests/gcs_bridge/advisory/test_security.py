@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import subprocess
+import sys
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -75,9 +78,8 @@ def test_a_tablet_with_no_or_wrong_credentials_receives_nothing(secured, minutes
     anonymous = tablet("tablet-anonymous.json5", "crew1")
     good = tablet("tablet-crew1.json5", "crew1")
     gcs.put_all(minutes[21].payloads)
-    until(good.store, lambda: good.store.link.alive)
-    gcs.put_all(minutes[22].payloads)  # live, after the good tablet's subscriptions are up
-    until(good.store, lambda: (b := good.store.get(KEYS.belief)) and b.payload["t_min"] == 22)
+    # the authorised tablet gets them (live or by its query): the others had the same chance
+    until(good.store, lambda: all(good.store.get(k) for k in minutes[21].payloads))
     for link in (wrong, anonymous):
         assert not link.connected
         assert link.store.snapshot()["keys"] == {} and not link.store.link.seen
@@ -116,3 +118,72 @@ def test_the_secured_tablet_listens_nowhere(secured):
     assert isinstance(listen, dict) and "client" not in listen  # Zenoh's per-mode defaults
     peer = session_config(connect=["tcp/127.0.0.1:1"])
     assert json.loads(peer.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
+
+
+def test_the_cli_on_the_secured_tablet_config_follows_the_ground_station_lost_and_back(
+    secured, minutes
+):
+    gcs, _, endpoint = secured
+    hport = free_port()
+    cmd = [
+        sys.executable,
+        "-m",
+        "gcs_bridge",
+        "advisory",
+        "--crew",
+        "crew1",
+        "--port",
+        str(hport),
+        "--zenoh-config",
+        "tablet-crew1.json5",
+        "--zenoh-connect",
+        endpoint,
+    ]
+    gcs.put_all(minutes[24].payloads)
+    with subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True) as proc:
+        try:
+            assert f":{hport}/" in proc.stderr.readline()  # serving (Zenoh may still connect)
+            follow = _Follow(f"http://127.0.0.1:{hport}/events")
+            follow.until(lambda s: s["link"].get("alive") and "wildfire/demo/belief" in s["keys"])
+            gcs.close()
+            follow.until(lambda s: s["link"].get("alive") is False)
+            again = GroundStation(endpoint, config_file=Path("gcs.json5"))
+            try:
+                again.latest = {k: encode(p) for k, p in minutes[26].payloads.items()}
+                follow.until(
+                    lambda s: (
+                        s["link"].get("alive")
+                        and s["keys"]["wildfire/demo/belief"]["payload"]["t_min"] == 26
+                    )
+                )
+            finally:
+                again.close()
+            follow.close()
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=30) == 0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+
+
+class _Follow:
+    """Reads an endpoint's event stream into a state like the page's."""
+
+    def __init__(self, url: str) -> None:
+        self.stream = urllib.request.urlopen(url, timeout=30)
+        self.state: dict = {"link": {}, "keys": {}}
+
+    def until(self, pred) -> None:
+        event = None
+        while not pred(self.state):
+            line = self.stream.readline().decode().rstrip("\n")
+            if line.startswith("event: "):
+                event = line[7:]
+            elif line.startswith("data: ") and event == "link":
+                self.state["link"] = json.loads(line[6:])
+            elif line.startswith("data: ") and event == "entry":
+                e = json.loads(line[6:])
+                self.state["keys"][e["key"]] = e
+
+    def close(self) -> None:
+        self.stream.close()
