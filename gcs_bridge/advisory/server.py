@@ -5,7 +5,10 @@ cockpit has no internet), ``/events`` (Server-Sent Events: a ``hello`` with the 
 name, then every accepted payload and every change of the ground station's liveliness as
 they happen, a ``clock`` every second), ``/state.json``, ``/perimeter.geojson``,
 ``/keepout.geojson``, ``/cot.xml``, ``/healthz`` and ``POST /ack`` (the acknowledge-drop
-button; JSON only, so a page of another origin cannot send it).
+button; JSON only, so a page of another origin cannot send it). Requests must name the
+endpoint by an IP address or ``localhost`` in their ``Host`` header (anything else is
+refused with 421), which defeats DNS rebinding: a web page elsewhere cannot read or post to
+the tablet's endpoint through a name of its own.
 
 A stdlib :class:`~http.server.ThreadingHTTPServer`: one thread per connection, which for
 the one or two tablets of a crew is plenty, and no dependency to install on the aircraft's
@@ -15,6 +18,7 @@ last write, so a slow tablet skips stale maps instead of falling behind.
 
 from __future__ import annotations
 
+import ipaddress
 import json
 import logging
 import threading
@@ -94,10 +98,32 @@ class _Handler(BaseHTTPRequestHandler):
 
     # -- routes --------------------------------------------------------------------------
 
+    def _host_ok(self) -> bool:
+        host = (self.headers.get("Host") or "").strip()
+        name = host[1:].split("]", 1)[0] if host.startswith("[") else host.rsplit(":", 1)[0]
+        try:
+            ipaddress.ip_address(name)
+        except ValueError:
+            if name.lower() != "localhost":
+                self._json({"error": "use the endpoint's address"}, HTTPStatus.MISDIRECTED_REQUEST)
+                return False
+        return True
+
     def do_HEAD(self) -> None:
         self.do_GET()
 
     def do_GET(self) -> None:
+        if not self._host_ok():
+            return
+        try:
+            self._get()
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+        except Exception:  # a bug must cost one request, not the endpoint
+            log.exception("GET %s failed", self.path[:200])
+            self._json({"error": "internal error"}, HTTPStatus.INTERNAL_SERVER_ERROR)
+
+    def _get(self) -> None:
         path = self.path.split("?", 1)[0]
         store = self.server.store
         if path in self.server.assets:
@@ -128,6 +154,8 @@ class _Handler(BaseHTTPRequestHandler):
             self._json({"error": "not found"}, HTTPStatus.NOT_FOUND)
 
     def do_POST(self) -> None:
+        if not self._host_ok():
+            return
         if self.path.split("?", 1)[0] != "/ack":
             self._json({"error": "not found"}, HTTPStatus.NOT_FOUND)
             return
@@ -151,8 +179,8 @@ class _Handler(BaseHTTPRequestHandler):
             if link is None:
                 raise BusError("no Zenoh session")
             payload = link.acknowledge(drop_t_min)
-        except BusError as exc:
-            self._json({"error": str(exc)}, HTTPStatus.SERVICE_UNAVAILABLE)
+        except Exception as exc:  # not connected, or the session closing under us
+            self._json({"error": f"not sent: {exc}"}, HTTPStatus.SERVICE_UNAVAILABLE)
             return
         self._json({"sent": payload, "key": self.server.store.keys.ack(link.crew)})
 

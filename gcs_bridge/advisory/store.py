@@ -89,6 +89,9 @@ class StateStore:
         except PayloadError as exc:
             self._reject(key, str(exc))
             return None
+        except Exception as exc:  # a decoder bug must cost one payload, never the endpoint
+            self._reject(key, f"unreadable ({type(exc).__name__})")
+            return None
         with self._cond:
             if (
                 key not in self._entries

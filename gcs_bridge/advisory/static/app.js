@@ -188,7 +188,7 @@
       const r = await fetch("/ack", { method: "POST", headers: { "Content-Type": "application/json" },
         body: JSON.stringify({ drop_t_min: dropT }) });
       const j = await r.json();
-      $("ack-status").textContent = r.ok ? `sent for the drop at t = ${dropT} (${j.sent.utc.slice(11, 19)} UTC)` : `not sent: ${j.error}`;
+      $("ack-status").textContent = r.ok ? `sent for the drop at t = ${dropT} (${j.sent.utc.slice(11, 19)} UTC)` : j.error;
     } catch (err) { $("ack-status").textContent = "not sent: endpoint unreachable"; }
   });
   for (const [id, field] of [["toggle-unc", "showUnc"], ["toggle-fuel", "showFuel"]]) {

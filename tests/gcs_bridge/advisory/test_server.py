@@ -134,3 +134,33 @@ def test_the_event_stream_starts_with_hello_then_the_link_and_every_key(fed):
             if line.startswith("event: "):
                 events.append(line[7:])
     assert events[0] == "hello" and "link" in events
+
+
+def test_requests_naming_the_endpoint_by_another_host_name_are_refused(fed):
+    """DNS rebinding: a page of evil.example resolving to 127.0.0.1 must not reach us."""
+    port = fed.server.server_address[1]
+    for host, status in (
+        ("evil.example", 421),
+        (f"evil.example:{port}", 421),
+        (f"localhost:{port}", 200),
+        (f"127.0.0.1:{port}", 200),
+        ("[::1]", 200),
+    ):
+        req = urllib.request.Request(fed.url + "/state.json", headers={"Host": host})
+        try:
+            with urllib.request.urlopen(req, timeout=10) as r:
+                got = r.status
+        except urllib.error.HTTPError as e:
+            with e:
+                got = e.code
+        assert got == status, host
+    req = urllib.request.Request(
+        fed.url + "/ack",
+        b'{"drop_t_min": 30}',
+        {"Content-Type": "application/json", "Host": "evil.example"},
+        method="POST",
+    )
+    with pytest.raises(urllib.error.HTTPError) as err:
+        urllib.request.urlopen(req, timeout=10)
+    with err.value:
+        assert err.value.code == 421
