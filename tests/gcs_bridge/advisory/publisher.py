@@ -91,3 +91,22 @@ class GroundStation:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def main() -> None:
+    """``python -m tests.gcs_bridge.advisory.publisher ENDPOINT MINUTE``: a ground station in
+    its own process, publishing one minute of the test episode, until stdin closes or it is
+    killed (the tests kill it with SIGKILL to play a crash)."""
+    import sys
+
+    from tests.gcs_bridge.advisory.feed import episode_minutes
+
+    endpoint, minute = sys.argv[1], int(sys.argv[2])
+    with GroundStation(endpoint) as gcs:
+        gcs.put_all(episode_minutes()[minute].payloads)
+        print("published", flush=True)
+        sys.stdin.read()
+
+
+if __name__ == "__main__":
+    main()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import random
+import subprocess
+import sys
 
 from gcs_bridge.bus import schemas
 from gcs_bridge.bus.schemas import Keys
@@ -51,6 +53,22 @@ def test_the_ground_station_lost_and_back_is_seen_and_the_latest_asked_again(
         until(store, lambda: store.get(KEYS.belief).payload["t_min"] == 30)
     finally:
         second.close()
+
+
+def test_a_ground_station_process_killed_is_lost_at_once_and_found_again(zenoh_endpoint, endpoint):
+    store = endpoint.store
+    cmd = [sys.executable, "-m", "tests.gcs_bridge.advisory.publisher", zenoh_endpoint]
+    with subprocess.Popen([*cmd, "12"], stdin=subprocess.PIPE, stdout=subprocess.PIPE) as gcs:
+        assert gcs.stdout.readline() == b"published\n"
+        until(store, lambda: store.link.alive and store.get(KEYS.belief) is not None)
+        gcs.kill()  # SIGKILL: no goodbye, the socket just closes
+    until(store, lambda: not store.link.alive)
+    with subprocess.Popen([*cmd, "13"], stdin=subprocess.PIPE, stdout=subprocess.PIPE) as gcs:
+        try:
+            until(store, lambda: store.link.alive)
+            until(store, lambda: store.get(KEYS.belief).payload["t_min"] == 13)
+        finally:
+            gcs.kill()
 
 
 def test_the_acknowledgement_reaches_the_ground_station(gcs, endpoint, minutes):
