@@ -64,12 +64,17 @@
     const ox = (canvas.width - cs * p.cols) / 2, oy = (canvas.height - cs * p.rows) / 2;
     const X = (col) => ox + (col + 0.5) * cs, Y = (row) => oy + (row + 0.5) * cs;
     const img = ctx.createImageData(p.cols, p.rows), d = img.data;
-    let fmax = 1;
-    for (let i = 0; i < grids.fuel.length; i++) if (grids.fuel[i] > fmax) fmax = grids.fuel[i];
+    let fmax = 1, umax = 1;
+    for (let i = 0; i < grids.fuel.length; i++) {
+      if (grids.fuel[i] > fmax) fmax = grids.fuel[i];
+      if (grids.unc[i] > umax) umax = grids.unc[i];
+    }
     for (let i = 0; i < p.rows * p.cols; i++) {
       let r = 20, g = 20, bl = 20;
       if (S.showFuel) { const f = grids.fuel[i] / fmax; r = 10; g = 30 + 90 * f; bl = 10; }
-      if (S.showUnc) { const u = grids.unc[i] / 255; r += (200 - r) * u; g += (0 - g) * u * 0.6; bl += (255 - bl) * u; }
+      if (S.showUnc) {  // scaled to the map's largest uncertainty, so it shows at any level
+        const u = grids.unc[i] / umax; r += (190 - r) * u; g += (0 - g) * u; bl += (255 - bl) * u;
+      }
       if (grids.burning[i]) { r = 255; g = 59; bl = 0; }
       d[4 * i] = r; d[4 * i + 1] = g; d[4 * i + 2] = bl; d[4 * i + 3] = 255;
     }

@@ -80,8 +80,12 @@ def test_the_map_is_drawn_within_a_second_of_loading_and_follows_updates(
     assert "POINT" in page.locator("#drop-info").inner_text()
     assert page.locator("#dispatch").is_visible()  # early dispatch recommended from t = 30
     _shot(page, "tablet-1280x800")
+    pixels = "document.getElementById('map').toDataURL()"
+    before, draws = page.evaluate(pixels), page.evaluate("window.advisory.draws")
     page.locator("#toggle-unc").click()
     assert page.locator("#toggle-unc").get_attribute("aria-pressed") == "true"
+    page.wait_for_function(f"window.advisory.draws > {draws}")
+    assert page.evaluate(pixels) != before  # the uncertainty is drawn
     _shot(page, "tablet-uncertainty")
 
 
