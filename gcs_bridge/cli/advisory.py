@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import json
 import logging
 import signal
 import sys
@@ -78,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         conf = session_config(**zenoh_args)  # a bad file or endpoint fails here, before anything
     except BusError as exc:
         raise CliError(str(exc)) from None
-    client = '"client"' in (conf.get_json("mode") or "")
+    # a client (the secured tablet) cannot open until the ground station answers: retry
+    client = json.loads(conf.get_json("mode") or "null") == "client"
     store = StateStore(keys)
     link = BusLink(lambda: open_session(**zenoh_args), store, args.crew, retry=client)
     try:
