@@ -10,6 +10,8 @@ The run (``wildfire-gcs run``, the MAVLink loop or in-process) calls exactly::
     bus.acks() -> list[dict]            # the crew's acknowledgements, into the output
     bus.close(state="finished", summary=None)   # or state="interrupted"
 
+Made, it publishes the incident's static description once (``wildfire.incident/1`` on
+``wildfire/<incident>/incident``: the scenario's name, fire grid and high-value areas).
 ``on_minute(record, aircraft)`` publishes, in this order:
 
 - the belief (every minute): ``record.belief`` burning, uncertainty and believed fuel,
@@ -53,6 +55,7 @@ from gcs_bridge.bus.schemas import (
     aircraft_payload,
     belief_payload,
     drop_entry,
+    incident_payload,
     status_payload,
 )
 from gcs_bridge.bus.session import DEFAULT_ENDPOINT, open_session
@@ -91,6 +94,20 @@ class EpisodePublisher:
         self._advised = False
         self._last_metrics: dict[str, Any] = {}
         self._last_t = 0
+        areas = [
+            {"name": a.name, "value": a.value, "rows": a.rows, "cols": a.cols}
+            for a in scenario.areas
+        ]
+        publisher.publish(
+            incident_payload(
+                f"{scenario.name} ({publisher.keys.incident})",
+                origin=scenario.origin,
+                rows=scenario.rows,
+                cols=scenario.cols,
+                cell_m=scenario.cell_m,
+                areas=areas,
+            )
+        )
 
     @classmethod
     def open(

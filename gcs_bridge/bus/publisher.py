@@ -4,7 +4,7 @@
 for one incident (:class:`~gcs_bridge.bus.schemas.Keys`):
 
 - :meth:`~IncidentPublisher.publish` puts a payload of :mod:`~gcs_bridge.bus.schemas` on its
-  key (``belief``, ``advisory``, ``status``, ``aircraft/<id>``; encoding
+  key (``incident``, ``belief``, ``advisory``, ``status``, ``aircraft/<id>``; encoding
   ``application/json``, reliable, congestion control BLOCK: a few messages a minute, none
   of which may be shed) after checking it with the same strict ``decode`` the receivers
   use, and keeps it as the key's latest value;
@@ -49,7 +49,7 @@ MAX_ACKS_QUEUED = 1024
 #: malformed acks logged before the log falls silent (the counter keeps counting)
 _LOGGED_MALFORMED = 5
 
-_PUBLISHED_KINDS = ("belief", "advisory", "aircraft", "status")
+_PUBLISHED_KINDS = ("incident", "belief", "advisory", "aircraft", "status")
 
 
 class IncidentPublisher:
@@ -119,7 +119,7 @@ class IncidentPublisher:
             return self.keys.aircraft(aircraft_id)
         if kind not in _PUBLISHED_KINDS:
             raise PayloadError(f"the ground station does not publish wildfire.{kind}")
-        return f"{self.keys.root}/{kind}"
+        return self.keys.info if kind == "incident" else f"{self.keys.root}/{kind}"
 
     def latest(self) -> dict[str, bytes]:
         """The latest payload of every key published (what a late joiner receives)."""

@@ -119,6 +119,7 @@ def test_every_message_decodes_and_validates_against_its_json_schema(episode):
     on_station = MINUTES - episode.scenario.timeline.drones_on_station_min
     assert kinds.count("aircraft") == 2 * on_station
     assert kinds.count("advisory") >= 5
+    assert kinds.count("incident") == 1
     c = episode.counters
     assert c["published_belief"] == MINUTES and c["published_advisory"] == kinds.count("advisory")
     published = [m for m in episode.messages if KEYS.schema_of(m.key) != "ack"]
@@ -196,6 +197,17 @@ def test_the_drones_are_published_over_their_airspace_cells(episode):
             assert p["kind"] == "uas"
 
 
+def test_the_incident_is_described_once_with_its_grid_and_high_value_areas(episode):
+    (info,) = episode.payloads(KEYS.info)
+    sc = episode.scenario
+    assert info["name"] == f"{sc.name} ({KEYS.incident})"
+    assert (info["rows"], info["cols"], info["cell_m"]) == (sc.rows, sc.cols, sc.cell_m)
+    assert [(a["name"], a["value"], tuple(a["rows"]), tuple(a["cols"])) for a in info["areas"]] == [
+        (a.name, a.value, a.rows, a.cols) for a in sc.areas
+    ]
+    assert info["areas"]  # case 1 has high-value areas to draw
+
+
 def test_status_follows_the_minutes_and_ends_with_the_summary(episode):
     statuses = episode.payloads(KEYS.status)
     assert [s["state"] for s in statuses] == ["running"] * MINUTES + ["finished"]
@@ -209,9 +221,14 @@ def test_a_tablet_joining_mid_run_gets_the_latest_belief_advisory_and_aircraft_i
     episode,
 ):
     assert episode.late_s < 1.0
-    assert {KEYS.belief, KEYS.advisory, KEYS.aircraft("uas-1"), KEYS.aircraft("uas-2")} <= set(
-        episode.late
-    )
+    assert set(episode.late) == {
+        KEYS.info,
+        KEYS.belief,
+        KEYS.advisory,
+        KEYS.status,
+        KEYS.aircraft("uas-1"),
+        KEYS.aircraft("uas-2"),
+    }
     assert episode.late[KEYS.belief]["t_min"] == LATE_AT
     latest_advisory = [a for a in episode.payloads(KEYS.advisory) if a["t_min"] <= LATE_AT][-1]
     assert episode.late[KEYS.advisory] == latest_advisory

@@ -24,6 +24,7 @@ from gcs_bridge.bus.schemas import (
     belief_payload,
     decode,
     drop_entry,
+    incident_payload,
     status_payload,
 )
 from tests.gcs_bridge.bus.schema_files import SCHEMA_DIR, schema_errors
@@ -62,12 +63,22 @@ PAYLOADS = {
     "aircraft": aircraft_payload(3.5, "uas-1", "uas", 37.4271, -122.1688, 90.0, link="ok"),
     "status": status_payload(7, "running", {"burning_cells": 12, "drops": "", "x": None}),
     "ack": ack_payload("alpha", 15, "2026-07-01T12:00:03Z", t_min=13.2),
+    "incident": incident_payload(
+        "Case 1 (demo)",
+        origin=ORIGIN,
+        rows=100,
+        cols=100,
+        cell_m=2.0,
+        areas=[{"name": "compound", "value": 9.0, "rows": (30, 39), "cols": (62, 71)}],
+    ),
 }
 
 #: mutants ``decode`` refuses although JSON Schema cannot say why (by path prefix)
 DECODE_ONLY = {
     # a grid's base64 must hold rows x cols bytes, and burning only 0 and 1
     "belief": ("rows", "cols", "burning", "uncertainty", "fuel"),
+    # an area's [first, last] must be ordered and inside rows x cols
+    "incident": ("rows", "cols", "areas.0.rows", "areas.0.cols"),
 }
 #: mutants the JSON Schema refuses where ``decode`` does not look: optional fields that
 #: decode ignores, typed in the schema for other implementations
@@ -81,6 +92,7 @@ SCHEMA_ONLY = {
         "helicopters",
     ),
     "advisory-none": ("aoa", "keepout", "helicopters"),
+    "incident": ("origin.alt_m",),
 }
 
 MUTANTS: list[Any] = [None, "x", "", True, 1e9, -1e9, 0.5, [], {}]
