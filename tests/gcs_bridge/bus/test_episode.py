@@ -27,7 +27,14 @@ from sim.episode import MinuteRecord, run_episode
 from sim.incident import drop_geometry, incident_frame
 from sim.rng import generator
 from sim.scenario import load_case
-from tests.gcs_bridge.bus.conftest import KEYS, Message, TokenWatch, free_port, subscribe
+from tests.gcs_bridge.bus.conftest import (
+    KEYS,
+    Message,
+    TokenWatch,
+    free_port,
+    subscribe,
+    wait_until,
+)
 from tests.gcs_bridge.bus.schema_files import schema_errors
 
 MINUTES = 22
@@ -89,8 +96,10 @@ def episode(tmp_path_factory) -> Episode:
         result = run_episode(scenario, 3, controller, minutes=MINUTES, on_minute=on_minute)
         writer.finish(result.summary)
         bus.close(summary=result.summary)
+        sent = bus.counters()["bytes_published"]
+        # every byte published has arrived (keys arrive each in their own order)
         assert inbox.wait(
-            lambda ms: any(m.key == KEYS.status and b'"finished"' in m.data for m in ms)
+            lambda ms: sum(len(m.data) for m in ms if KEYS.schema_of(m.key) != "ack") == sent
         )
         return Episode(
             scenario,
@@ -287,3 +296,46 @@ def test_the_null_publisher_takes_the_same_calls_and_publishes_nothing(episode):
     null.on_aircraft(1.0, [])
     null.close(state="finished")
     assert null.counters() == {} and null.acks() == []
+
+
+def test_the_advisory_endpoint_follows_the_ground_station_late_and_live(episode, gcs, endpoint):
+    from gcs_bridge.advisory.link import BusLink
+    from gcs_bridge.advisory.store import StateStore
+
+    bus = EpisodePublisher(IncidentPublisher(gcs, KEYS), episode.scenario)
+    for record in episode.records[:LATE_AT]:
+        bus.on_minute(record)
+    store = StateStore(KEYS)
+    link = BusLink(lambda: open_session(connect=[endpoint]), store, "alpha")
+    link.start()
+    try:
+        # late: everything published so far comes from the queryable
+        def belief_t() -> int | None:
+            entry = store.get(KEYS.belief)
+            return None if entry is None else entry.payload["t_min"]
+
+        assert wait_until(lambda: belief_t() == LATE_AT - 1)
+        assert store.link.alive
+        # live: the rest of the run follows as it is published
+        for record in episode.records[LATE_AT:]:
+            bus.on_minute(record)
+        # (each key arrives in its own order: the belief goes through shared memory)
+        final = {KEYS.advisory: episode.payloads(KEYS.advisory)[-1]}
+        final[KEYS.status] = episode.payloads(KEYS.status)[MINUTES - 1]
+        assert wait_until(lambda: belief_t() == MINUTES - 1)
+        for key, payload in final.items():
+            assert wait_until(lambda k=key, p=payload: store.get(k).payload == p), key
+        published = {KEYS.info, KEYS.belief, KEYS.advisory, KEYS.status}
+        published |= {KEYS.aircraft("uas-1"), KEYS.aircraft("uas-2")}
+        assert set(store.snapshot()["keys"]) == published
+        assert store.rejected == 0
+        sent = link.acknowledge(20)
+        assert wait_until(lambda: bus.acks())
+        assert [(a["crew"], a["drop_t_min"], a["utc"]) for a in bus.acks()] == [
+            ("alpha", 20, sent["utc"])
+        ]
+        bus.close()  # the endpoint shows the ground station lost
+        assert wait_until(lambda: not store.link.alive)
+    finally:
+        link.close()
+        bus.close()

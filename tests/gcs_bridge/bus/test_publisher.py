@@ -62,9 +62,10 @@ def test_each_kind_is_put_on_its_key_as_json(publisher, gcs, tablet):
     sizes = [publisher.publish(p) for p in sent]
     assert inbox.wait(lambda m: len(m) == 4)
     keys = [KEYS.belief, KEYS.advisory, KEYS.aircraft("uas-1"), KEYS.status]
-    assert [m.key for m in inbox.messages] == keys
+    assert {m.key: decode(m.data, KEYS.schema_of(m.key)) for m in inbox.messages} == dict(
+        zip(keys, sent, strict=True)
+    )
     assert {m.encoding for m in inbox.messages} == {"application/json"}
-    assert [decode(m.data, KEYS.schema_of(m.key)) for m in inbox.messages] == sent
     counts = publisher.counters()
     assert counts["published_belief"] == counts["published_advisory"] == 1
     assert counts["published_aircraft"] == counts["published_status"] == 1
