@@ -64,7 +64,7 @@ from sim.episode import MinuteRecord
 from sim.incident import drop_geometry, incident_frame
 from sim.scenario import Scenario
 
-__all__ = ["EpisodePublisher", "NullPublisher"]
+__all__ = ["EpisodePublisher", "NullPublisher", "scenario_incident_payload"]
 
 Aircraft = Sequence[Mapping[str, Any]]
 
@@ -94,20 +94,7 @@ class EpisodePublisher:
         self._advised = False
         self._last_metrics: dict[str, Any] = {}
         self._last_t = 0
-        areas = [
-            {"name": a.name, "value": a.value, "rows": a.rows, "cols": a.cols}
-            for a in scenario.areas
-        ]
-        publisher.publish(
-            incident_payload(
-                f"{scenario.name} ({publisher.keys.incident})",
-                origin=scenario.origin,
-                rows=scenario.rows,
-                cols=scenario.cols,
-                cell_m=scenario.cell_m,
-                areas=areas,
-            )
-        )
+        publisher.publish(scenario_incident_payload(scenario, publisher.keys.incident))
 
     @classmethod
     def open(
@@ -284,6 +271,22 @@ class NullPublisher:
 
     def close(self, state: str = "finished", summary: Mapping[str, Any] | None = None) -> None:
         return None
+
+
+def scenario_incident_payload(scenario: Scenario, incident: str) -> dict[str, Any]:
+    """The ``wildfire.incident/1`` payload of a scenario: its name (with the incident id),
+    fire grid and high-value areas."""
+    areas = [
+        {"name": a.name, "value": a.value, "rows": a.rows, "cols": a.cols} for a in scenario.areas
+    ]
+    return incident_payload(
+        f"{scenario.name} ({incident})",
+        origin=scenario.origin,
+        rows=scenario.rows,
+        cols=scenario.cols,
+        cell_m=scenario.cell_m,
+        areas=areas,
+    )
 
 
 def _scalars(values: Mapping[str, Any]) -> dict[str, Any]:
