@@ -1,9 +1,11 @@
-"""The output folder of a run: summary.json, timeline.csv, maps.npz and figures.
+"""The output folder of a run: summary.json, timeline.csv, tracks.csv, maps.npz and figures.
 
 Written as the run goes so that nothing is lost when the process dies: summary.json is
 written at the start (status ``running``) and replaced at the end, every minute's row is
-appended to timeline.csv and flushed, and maps.npz is checkpointed every few minutes
-(written to a temporary file and renamed, so a reader never sees half a file).
+appended to timeline.csv and flushed, so are the minute's drone positions to tracks.csv
+(every telemetry fix with MAVLink in the loop, the cells otherwise), and maps.npz is
+checkpointed every few minutes (written to a temporary file and renamed, so a reader never
+sees half a file). The crew's acknowledgements, when any arrived, go to acks.json.
 """
 
 from __future__ import annotations
@@ -44,7 +46,13 @@ TIMELINE_COLUMNS = (
     "suppression_time_s",
     "dispatch_recommended",
     "dispatch_predicted_ring_m",
+    "mavlink_events",
 )
+
+#: tracks.csv columns: the minute (fractional between minute boundaries), the vehicle's system
+#: id (the drone's number in-process), WGS84 and metres above mean sea level, and the
+#: fractional airspace position (integers are cell centres)
+TRACK_COLUMNS = ("t_min", "sysid", "lat", "lon", "alt_m", "row", "col", "level")
 
 #: fire map codes in maps.npz
 UNBURNED, BURNING, BURNED = 0, 1, 2
@@ -77,6 +85,9 @@ class RunWriter:
         self._csv_file = (out / "timeline.csv").open("w", newline="")
         self._csv = csv.DictWriter(self._csv_file, TIMELINE_COLUMNS, extrasaction="ignore")
         self._csv.writeheader()
+        self._tracks_file = (out / "tracks.csv").open("w", newline="")
+        self._tracks = csv.writer(self._tracks_file)
+        self._tracks.writerow(TRACK_COLUMNS)
         self._stacks: dict[str, list[np.ndarray]] = {
             "fire": [],
             "belief": [],
@@ -85,6 +96,7 @@ class RunWriter:
         }
         self._drones: list[np.ndarray] = []
         self.last: MinuteRecord | None = None
+        self.extra: dict[str, Any] = {}  # counters kept even by an interrupted summary
 
     def __call__(self, record: MinuteRecord) -> None:
         self._csv.writerow({k: _cell(v) for k, v in record.metrics.items()})
@@ -107,6 +119,27 @@ class RunWriter:
         if (record.t + 1) % self.every == 0:
             self.write_maps()
 
+    def tracks(self, rows: list[tuple[float, ...]]) -> None:
+        """Append drone positions (``TRACK_COLUMNS`` order) and flush."""
+        for t_min, sysid, lat, lon, alt, row, col, level in rows:
+            self._tracks.writerow(
+                (
+                    f"{t_min:.4f}",
+                    int(sysid),
+                    f"{lat:.8f}",
+                    f"{lon:.8f}",
+                    f"{alt:.2f}",
+                    f"{row:.4f}",
+                    f"{col:.4f}",
+                    f"{level:.4f}",
+                )
+            )
+        self._tracks_file.flush()
+
+    def acks(self, acks: list[dict[str, Any]]) -> None:
+        if acks:
+            write_json_atomic(self.out / "acks.json", {"acks": acks})
+
     def write_maps(self) -> None:
         if not self._drones:
             return
@@ -121,20 +154,30 @@ class RunWriter:
         )
         os.replace(tmp, self.out / "maps.npz")
 
+    def _close_files(self) -> None:
+        for f in (self._csv_file, self._tracks_file):
+            if not f.closed:
+                f.close()
+
     def finish(self, summary: dict[str, Any]) -> None:
-        self._csv_file.close()
+        self._close_files()
         self.write_maps()
-        write_json_atomic(self.out / "summary.json", {**self.settings, **summary})
+        write_json_atomic(self.out / "summary.json", {**self.settings, **summary, **self.extra})
 
     def abort(self, reason: str) -> None:
         """Record an interrupted run: what was written stays, the summary says why."""
-        if not self._csv_file.closed:
-            self._csv_file.close()
+        self._close_files()
         self.write_maps()
         minutes = 0 if self.last is None else self.last.t + 1
         write_json_atomic(
             self.out / "summary.json",
-            {**self.settings, "status": "interrupted", "reason": reason, "minutes_done": minutes},
+            {
+                **self.settings,
+                **self.extra,
+                "status": "interrupted",
+                "reason": reason,
+                "minutes_done": minutes,
+            },
         )
 
 

@@ -10,8 +10,13 @@ Then the runner surveys and suppresses. Either planner may be absent: surveillan
 suppression only (with perfect information the belief is the truth), or joint. Early
 dispatch, when present, is asked first.
 
+Once advised (planned this minute or pending), the drops' keep-outs are a hard rule for the
+surveillance planner until they fall (``keepouts``, ``keepout_t``); a drone whose vehicle is
+lost (``View.lost``) is held. Both are passed only when they apply.
+
 Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas,
-aoa_t) -> (joint action, info)``, a suppression planner ``plan(view, n_drops) -> (drops, info)``.
+aoa_t, *, keepouts, keepout_t, held) -> (joint action, info)``, a suppression planner
+``plan(view, n_drops) -> (drops, info)``.
 """
 
 from __future__ import annotations
@@ -37,6 +42,10 @@ class SurveillancePlanning(Protocol):
         t: int,
         aoas: Sequence[AOA] = (),
         aoa_t: int | None = None,
+        *,
+        keepouts: Sequence[AOA] = (),
+        keepout_t: int | None = None,
+        held: tuple[bool, bool] = (False, False),
     ) -> tuple[int, dict[str, Any]]: ...
 
 
@@ -107,8 +116,13 @@ class HierarchicalPlanner:
         moves = None
         if self.surveillance is not None and view.drones is not None:
             aoas = [axis_of_advance(d, view.scenario) for d in planned]
+            rules: dict[str, Any] = {}
+            if aoas and (drops is not None or view.pending_drops):  # advised: a hard keep-out
+                rules.update(keepouts=aoas, keepout_t=flown_t)
+            if any(view.lost):
+                rules["held"] = view.lost
             moves, extra = self.surveillance.plan(
-                view.belief, view.drones, view.model, view.t, aoas, flown_t
+                view.belief, view.drones, view.model, view.t, aoas, flown_t, **rules
             )
             info.update(extra)
         return Decision(moves=moves, drops=drops, dispatch=dispatch, info=info)

@@ -13,6 +13,10 @@ drone would leave the airspace or both would share a cell. The reward of arrivin
   flown (or at every depth when that minute is not given);
 - ``P_i = tau4 * (d1 + d2)``, d the horizontal distance (m) of each drone to the fire origin.
 
+While a drop is advised its keep-out is also a hard rule (:mod:`planners.keepout`): moves
+into it, or across it, are pruned like moves off the airspace; a held drone (its vehicle
+lost) may only hover and takes no pictures.
+
 V_d is the value map at depth d, computed once per decision and shared by every iteration
 (the drones do not change the fire):
 
@@ -47,6 +51,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from planners.keepout import MoveRules
 from planners.mcts import MCTS, MCTSConfig
 from sim.airspace import (
     MOVES,
@@ -86,7 +91,10 @@ class SurveillanceConfig:
     tau2 = P_u and tau3 = P_m are flat penalties of the scale of a good step's R_o, P_m
     larger than P_u as the paper requires (the helicopter's safety outranks the drones');
     tau4 is per metre so that P_i, 2-20 for drones 20-200 m out, leads them toward a young
-    fire and is soon outweighed, as the paper intends.
+    fire and is soon outweighed, as the paper intends. ``keepout_margin_m`` widens the hard
+    keep-out beyond D_m: 5 m covers the fence polygon's arcs (D_m / cos 15 deg, +1.1 m at
+    30 m), the vehicle's fence stop (FENCE_MARGIN / 2 = 1 m) and a drone starting its move up
+    to the 2 m waypoint radius off its cell centre.
     """
 
     reward: str = "uncertainty"
@@ -101,6 +109,7 @@ class SurveillanceConfig:
     tau4: float = 0.05
     belief_samples: int = 16
     min_visits: int = 2
+    keepout_margin_m: float = 5.0
 
     def __post_init__(self) -> None:
         if self.reward not in REWARDS:
@@ -166,12 +175,15 @@ class SurveillanceModel:
         aoas: Sequence[AOA] = (),
         cache: dict[Any, np.ndarray] | None = None,
         aoa_depth: int | None = None,
+        rules: MoveRules | None = None,
     ) -> None:
         self.scenario = scenario
         self.config = config
         self.values = values
         self.aoas = tuple(aoas)
         self.aoa_depth = aoa_depth  # the depth at which the axes are flown; None: every depth
+        self.rules = rules  # hard keep-outs and held drones; None: only the airspace's bounds
+        self.held = (False, False) if rules is None else rules.held
         # valid actions and pictures depend only on cells: one cache may serve many decisions
         self._cache = {} if cache is None else cache
 
@@ -182,6 +194,13 @@ class SurveillanceModel:
         if state.depth >= len(self.values):
             return np.zeros(0, dtype=np.int64)
         key = state.drones
+        if self.rules is not None and self.rules.binds(state.depth):
+            key = ("rules", key, self.rules.fenced(state.depth), self.rules.key)
+            acts = self._cache.get(key)
+            if acts is None:
+                acts = np.array(self.rules.joint_actions(*state.drones, state.depth), np.int64)
+                self._cache[key] = acts
+            return acts
         acts = self._cache.get(key)
         if acts is None:
             acts = np.array(valid_joint_actions(*key, self.scenario.airspace), dtype=np.int64)
@@ -195,6 +214,9 @@ class SurveillanceModel:
         p1, p2 = state.drones
         q1, q2 = move(p1, m1), move(p2, m2)
         first, second = self.pictures(p1, q1), self.pictures(p2, q2)
+        if self.held != (False, False):
+            first = _NONE if self.held[0] else first
+            second = _NONE if self.held[1] else second
         value = self.values[state.depth]
         # the second drone is paid only for what the first does not capture: exact, and
         # each window sum stays on one drone's footprint
@@ -233,6 +255,9 @@ class SurveillanceModel:
             r, c = centre_on_fire_grid(q, sc)
             p += cfg.tau4 * sc.cell_m * math.hypot(r - origin[0], c - origin[1])
         return p
+
+
+_NONE = np.zeros((0, 5))  # the pictures of a held drone
 
 
 @numba.njit(cache=True, nogil=True)
@@ -303,9 +328,17 @@ class SurveillancePlanner:
         t: int,
         aoas: Sequence[AOA] = (),
         aoa_t: int | None = None,
+        *,
+        keepouts: Sequence[AOA] = (),
+        keepout_t: int | None = None,
+        held: tuple[bool, bool] = (False, False),
     ) -> tuple[int, dict[str, Any]]:
         """The next joint move; ``aoas`` are flown at minute ``aoa_t`` (None: at every minute
-        of the search, as the paper's planner is told the axis of advance)."""
+        of the search, as the paper's planner is told the axis of advance).
+
+        ``keepouts`` are the axes of the advised drops, a hard rule for the moves arriving
+        up to minute ``keepout_t`` (the drop minute); ``held`` drones may only hover.
+        """
         cfg = self.config
         start = self.clock()
         n_root = len(valid_joint_actions(*drones, self.scenario.airspace)) or N_JOINT
@@ -314,7 +347,10 @@ class SurveillancePlanner:
         aoa_depth = None if aoa_t is None else aoa_t - t
         if aoa_depth is not None and not 1 <= aoa_depth <= depth:
             aoas = ()  # flown outside this search's horizon
-        problem = SurveillanceModel(self.scenario, cfg, values, aoas, self._cache, aoa_depth)
+        rules = self.rules_for(t, keepouts, keepout_t, held)
+        problem = SurveillanceModel(
+            self.scenario, cfg, values, aoas, self._cache, aoa_depth, rules
+        )
         mcts_cfg = _with_depth(cfg.mcts, depth, self.clock() - start)
         search = MCTS(problem, mcts_cfg, self.rng, clock=self.clock)
         action, info = search.search(problem.root(drones))
@@ -326,6 +362,17 @@ class SurveillancePlanner:
             "surveillance_depth": depth,
             "surveillance_time_s": round(self.clock() - start, 6),
         }
+
+
+    def rules_for(
+        self, t: int, keepouts: Sequence[AOA], keepout_t: int | None, held: tuple[bool, bool]
+    ) -> MoveRules | None:
+        """The hard rules of the decision at ``t``, or None when nothing is fenced or held."""
+        until = 0 if keepout_t is None else keepout_t - t
+        if not any(held) and not (keepouts and until >= 1):
+            return None
+        band = self.scenario.airspace.keepout_m + self.config.keepout_margin_m
+        return MoveRules(self.scenario, tuple(keepouts), until, band, tuple(held))  # type: ignore[arg-type]
 
 
 def _with_depth(cfg: MCTSConfig, depth: int, spent_s: float) -> MCTSConfig:

@@ -96,3 +96,32 @@ def distance_to_aoa_m(
     ``aoa`` is in fire-grid (row, col) coordinates, as :func:`sim.drops.axis_of_advance`.
     """
     return scenario.cell_m * segment_distance(centre_on_fire_grid(pos, scenario), *aoa)
+
+
+def path_distance_to_aoa_m(
+    start: tuple[float, float, float],
+    end: tuple[float, float, float],
+    aoa: tuple[tuple[float, float], tuple[float, float]],
+    scenario: Scenario,
+) -> float:
+    """Least horizontal distance (m) from a drone's straight path ``start -> end`` to an axis."""
+    a, b = centre_on_fire_grid(start, scenario), centre_on_fire_grid(end, scenario)
+    if _cross(a, b, *aoa):
+        return 0.0
+    return scenario.cell_m * min(
+        segment_distance(a, *aoa),
+        segment_distance(b, *aoa),
+        segment_distance(aoa[0], a, b),
+        segment_distance(aoa[1], a, b),
+    )
+
+
+def _cross(
+    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], d: tuple[float, float]
+) -> bool:
+    """Whether segments ab and cd cross at a point inside both (touching is distance 0 anyway)."""
+
+    def orient(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> float:
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    return orient(c, d, a) * orient(c, d, b) < 0 and orient(a, b, c) * orient(a, b, d) < 0

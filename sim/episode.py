@@ -10,6 +10,11 @@ grid edge (terminated: escaped).
 The controller is anything with ``decide(view) -> Decision`` (:class:`Controller`): the
 planners' hierarchical planner, a baseline, or :class:`Idle`. ``on_minute`` receives a
 :class:`MinuteRecord` after every minute so a writer can append and flush as it goes.
+
+Where the drones are and where their moves go is the :class:`Fleet`: by default
+:class:`InProcessFleet` moves them cell to cell in this process; the ground station's
+MAVLink fleet (``gcs_bridge.loop``) flies them as vehicles and reports where telemetry
+says they are. The episode itself is the same code either way.
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ class View:
     ring_history: tuple[tuple[int, float], ...]  # (t, ring radius m of the belief) per drop
     pending_drops: tuple[Drop, ...]
     truth: FireState | None = None  # only under perfect information
+    lost: tuple[bool, bool] = (False, False)  # a lost drone is held where it was last seen
 
     @property
     def drop_is_next_minute(self) -> bool:
@@ -93,6 +99,90 @@ class Idle:
         return Decision()
 
 
+#: a fractional airspace position (row, col, level); integers are cell centres
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class FleetFix:
+    """Where the fleet says the drones are at the start of a minute.
+
+    ``cells`` are what the planners see; ``paths`` are, per drone, the position it left and
+    the one it reached, between which it took its pictures (:func:`sim.observation.sample_points`);
+    a ``lost`` drone takes none and is held at its last cell.
+    """
+
+    cells: tuple[Position, Position]
+    paths: tuple[tuple[Point, Point], tuple[Point, Point]]
+    lost: tuple[bool, bool] = (False, False)
+
+
+class Fleet(Protocol):
+    """Where drone positions come from and where the drones' moves go.
+
+    Each minute ``t`` the episode calls ``arrive(t)`` (None while the drones are not on
+    station), then ``account(t, flown)`` with the axes of advance flown this minute, and
+    after the decision ``fly(t, moves, keepouts)`` with the joint move (None: hold) and the
+    axes whose keep-outs stand during the coming flight. ``safety()`` gives the summary's
+    ``min_drone_separation_m`` (None if never measured) and ``keepout_incursions``.
+    """
+
+    def arrive(self, t: int) -> FleetFix | None: ...
+
+    def account(self, t: int, flown: tuple[AOA, ...]) -> None: ...
+
+    def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None: ...
+
+    def safety(self) -> tuple[float | None, int]: ...
+
+
+class InProcessFleet:
+    """The drones move cell to cell in this process, exactly as the planner moved them."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.cells: tuple[Position, Position] | None = None
+        self.prev: tuple[Position, Position] | None = None
+        self.min_sep = float("inf")
+        self.incursions = 0
+
+    def arrive(self, t: int) -> FleetFix | None:
+        sc = self.scenario
+        if self.cells is None and t >= sc.timeline.drones_on_station_min:
+            self.cells = sc.airspace.drone_start  # type: ignore[assignment]
+        if self.cells is None:
+            return None
+        before = self.prev or self.cells
+        paths = tuple(zip(before, self.cells, strict=True))
+        return FleetFix(self.cells, paths)  # type: ignore[arg-type]
+
+    def account(self, t: int, flown: tuple[AOA, ...]) -> None:
+        """Separation every minute; an incursion per drone and axis flown within D_m."""
+        if self.cells is None:
+            return
+        sc = self.scenario
+        sep = distance_m(self.cells[0], self.cells[1], sc.airspace.cell_m)
+        self.min_sep = min(self.min_sep, sep)
+        for segment in flown:
+            for d in self.cells:
+                if distance_to_aoa_m(d, segment, sc) < sc.airspace.keepout_m:
+                    self.incursions += 1
+
+    def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None:
+        self.prev = self.cells
+        if self.cells is None or moves is None:
+            return
+        m1, m2 = split_joint(moves)
+        spec = self.scenario.airspace
+        new = (move(self.cells[0], m1), move(self.cells[1], m2))
+        if not all(inside(p, spec) for p in new) or new[0] == new[1]:
+            raise ValueError(f"invalid joint move {moves} at {self.cells}")
+        self.cells = new
+
+    def safety(self) -> tuple[float | None, int]:
+        return (None if self.min_sep == float("inf") else self.min_sep), self.incursions
+
+
 @dataclass(frozen=True)
 class MinuteRecord:
     """The state after minute ``t``'s observations and decisions, before the world steps."""
@@ -120,15 +210,13 @@ class _Run:
     controller: Controller
     perfect_information: bool
     on_minute: Callable[[MinuteRecord], None] | None
+    fleet: Fleet
     truth: FireState = field(init=False)
     belief: Belief = field(init=False)
-    drones: tuple[Position, Position] | None = None
-    prev_drones: tuple[Position, Position] | None = None
+    fix: FleetFix | None = None
     pending: tuple[Drop, ...] = ()
     dispatch_t: int | None = None
     drops_done: int = 0
-    incursions: int = 0
-    min_sep: float = float("inf")
     ring_samples: list[float] = field(default_factory=list)
     belief_rings: list[tuple[int, float]] = field(default_factory=list)
     timeline: list[dict[str, Any]] = field(default_factory=list)
@@ -144,6 +232,10 @@ class _Run:
     @property
     def scenario(self) -> Scenario:
         return self.world.scenario
+
+    @property
+    def drones(self) -> tuple[Position, Position] | None:
+        return None if self.fix is None else self.fix.cells
 
     def helicopters(self, t: int) -> int:
         return helicopters_on_station(self.scenario.timeline, t, self.dispatch_t)
@@ -161,10 +253,10 @@ class _Run:
             self.belief = perfect_belief(self.truth, self.belief)
             return
         mask = np.zeros(sc.shape, dtype=bool)
-        if self.drones is not None:
-            before = self.prev_drones or self.drones
-            for a, b in zip(before, self.drones, strict=True):
-                mask |= observe(sample_points(a, b, sc), sc, self.obs_rng)
+        if self.fix is not None:
+            for (a, b), lost in zip(self.fix.paths, self.fix.lost, strict=True):
+                if not lost:
+                    mask |= observe(sample_points(a, b, sc), sc, self.obs_rng)  # type: ignore[arg-type]
         self.belief = update_belief(self.belief, self.truth, mask, sc)
 
     def view(self, t: int) -> View:
@@ -179,14 +271,14 @@ class _Run:
             ring_history=tuple(self.belief_rings),
             pending_drops=self.pending,
             truth=self.truth if self.perfect_information else None,
+            lost=(False, False) if self.fix is None else self.fix.lost,
         )
 
     def minute(self, t: int) -> bool:
         """Run minute ``t``; False when the episode has ended."""
         sc = self.scenario
         tl = sc.timeline
-        if self.drones is None and t >= tl.drones_on_station_min:
-            self.drones = sc.airspace.drone_start  # type: ignore[assignment]
+        self.fix = self.fleet.arrive(t)
         self.observe(t)
         drop_now = tl.is_drop_minute(t)
         if drop_now:
@@ -203,12 +295,13 @@ class _Run:
             self.pending = ()
         aoa = tuple(axis_of_advance(d, sc) for d in (applied or self.pending))
         # the helicopter flies the axis in the drop minute: that is when drones must be clear
-        self.account_drones(aoa[: len(applied)])
+        self.fleet.account(t, aoa[: len(applied)])
         record = self.record(t, applied, aoa, decision)
         self.timeline.append(record.metrics)
         if self.on_minute is not None:
             self.on_minute(record)
-        self.move_drones(decision)
+        keepouts = tuple(axis_of_advance(d, sc) for d in self.pending)
+        self.fleet.fly(t, decision.moves, keepouts)
         suppression = suppression_for(applied, sc) if applied else None
         self.drops_done += len(applied)
         self.truth = self.world.model.step(self.truth, t, self.fire_rng, suppression)
@@ -217,28 +310,6 @@ class _Run:
                 metrics.ring_radius_m(self.truth.burning, sc.fire_origin, sc.cell_m)
             )
         return self.truth.burning.any() and not metrics.reached_edge(self.truth.burning)
-
-    def account_drones(self, flown: tuple[AOA, ...]) -> None:
-        if self.drones is None:
-            return
-        sc = self.scenario
-        sep = distance_m(self.drones[0], self.drones[1], sc.airspace.cell_m)
-        self.min_sep = min(self.min_sep, sep)
-        for segment in flown:
-            for d in self.drones:
-                if distance_to_aoa_m(d, segment, sc) < sc.airspace.keepout_m:
-                    self.incursions += 1
-
-    def move_drones(self, decision: Decision) -> None:
-        self.prev_drones = self.drones
-        if self.drones is None or decision.moves is None:
-            return
-        m1, m2 = split_joint(decision.moves)
-        spec = self.scenario.airspace
-        new = (move(self.drones[0], m1), move(self.drones[1], m2))
-        if not all(inside(p, spec) for p in new) or new[0] == new[1]:
-            raise ValueError(f"invalid joint move {decision.moves} at {self.drones}")
-        self.drones = new
 
     def record(
         self, t: int, applied: tuple[Drop, ...], aoa: tuple[AOA, ...], decision: Decision
@@ -278,13 +349,23 @@ def run_episode(
     minutes: int | None = None,
     perfect_information: bool = False,
     on_minute: Callable[[MinuteRecord], None] | None = None,
+    fleet: Fleet | None = None,
 ) -> EpisodeResult:
-    """Simulate one episode; the same (scenario, seed, controller) gives the same result."""
+    """Simulate one episode; the same (scenario, seed, controller) gives the same result.
+
+    ``fleet`` moves the drones (default: :class:`InProcessFleet`).
+    """
     started = time.perf_counter()
     horizon = scenario.timeline.minutes if minutes is None else minutes
     if not 1 <= horizon <= scenario.timeline.minutes:
         raise ValueError(f"minutes must be in [1, {scenario.timeline.minutes}], got {horizon}")
-    run = _Run(World.create(scenario, seed), controller or Idle(), perfect_information, on_minute)
+    run = _Run(
+        World.create(scenario, seed),
+        controller or Idle(),
+        perfect_information,
+        on_minute,
+        fleet if fleet is not None else InProcessFleet(scenario),
+    )
     t = 0
     running = True
     while running and t < horizon:
@@ -300,6 +381,7 @@ def _summary(run: _Run, t_end: int, started: float) -> dict[str, Any]:
     edge = metrics.reached_edge(truth.burning)
     status = metrics.final_status(burning, edge, run.ring_samples, sc.spread.containment_window)
     accs = np.array(run.accuracies[sc.timeline.drones_on_station_min :] or [(1.0, 1.0)])
+    min_sep, incursions = run.fleet.safety()
     return {
         "scenario": sc.key,
         "spread": sc.spread.name,
@@ -315,7 +397,7 @@ def _summary(run: _Run, t_end: int, started: float) -> dict[str, Any]:
         "early_dispatch_t_min": run.dispatch_t,
         "belief_accuracy": float(accs[:, 0].mean()),
         "belief_accuracy_burning": float(accs[:, 1].mean()),
-        "min_drone_separation_m": None if run.min_sep == float("inf") else run.min_sep,
-        "keepout_incursions": run.incursions,
+        "min_drone_separation_m": min_sep,
+        "keepout_incursions": incursions,
         "wall_time_s": time.perf_counter() - started,
     }

@@ -1,7 +1,10 @@
 """``wildfire-gcs run``: one initial attack, written to an output folder.
 
-For now the drones move in-process and nothing is published (``--no-mavlink`` and
-``--no-zenoh`` are what it does); the MAVLink and Zenoh loopback will become the default.
+By default the drones are two spawned ``wildfire-gcs vehicle`` processes flown over UDP
+loopback (``--vehicle URL`` twice flies vehicles already running instead); ``--no-mavlink``
+moves them in-process. The loop itself is :func:`gcs_bridge.loop.run_loop`; this module
+parses, checks and reports. A vehicle that cannot take part ends the run before it starts
+with one line and exit status 1.
 """
 
 from __future__ import annotations
@@ -17,9 +20,13 @@ from pathlib import Path
 from typing import Any
 
 from gcs_bridge.cli._common import CliError
+from gcs_bridge.mavlink.link import check_url
 
 SURVEILLANCE = ("uncertainty", "myopic", "none")
 SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
+#: simulated seconds per wall second of spawned vehicles: a minute's move (20 m at up to
+#: 10 m/s, or a 20 m descent at 1.5 m/s) then takes 0.1-0.3 s
+DEFAULT_SPEEDUP = 50.0
 
 
 def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None:
@@ -51,7 +58,24 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
     p.add_argument("--zenoh-connect", default=None)
     p.add_argument("--zenoh-config", type=Path, default=None)
     p.add_argument("--incident", default="demo")
-    p.add_argument("--speedup", type=float, default=1.0)
+    p.add_argument(
+        "--speedup",
+        type=float,
+        default=None,
+        metavar="X",
+        help=f"the vehicles' simulated seconds per wall second (default {DEFAULT_SPEEDUP:g} for "
+        "spawned vehicles, 1 with --vehicle or --realtime)",
+    )
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="fly a running vehicle (pymavlink connection string); give it once per drone",
+    )
+    p.add_argument(
+        "--realtime", action="store_true", help="pace minutes by the wall clock (over --speedup)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
@@ -84,8 +108,17 @@ def _check(args: argparse.Namespace, horizon: int) -> None:
         raise CliError(f"--iterations must be >= 1, got {args.iterations}")
     if args.time_limit is not None and args.time_limit <= 0:
         raise CliError(f"--time-limit must be > 0 seconds, got {args.time_limit}")
-    if args.speedup <= 0:
-        raise CliError(f"--speedup must be > 0, got {args.speedup}")
+    if args.speedup is not None and not 0 < args.speedup <= 1000:
+        raise CliError(f"--speedup must be in (0, 1000], got {args.speedup}")
+    if args.vehicle and len(args.vehicle) != 2:
+        raise CliError(f"--vehicle must be given once per drone (2), got {len(args.vehicle)}")
+    if args.vehicle and args.no_mavlink:
+        raise CliError("--vehicle and --no-mavlink exclude each other")
+    for url in args.vehicle:
+        try:
+            check_url(url)
+        except ValueError as exc:
+            raise CliError(f"--vehicle {url}: {exc}") from None
 
 
 def _controller(args: argparse.Namespace, scenario: Any):
@@ -128,6 +161,9 @@ def _settings(args: argparse.Namespace, scenario: Any, minutes: int) -> dict[str
         "iterations": args.iterations,
         "time_limit_s": args.time_limit,
         "mavlink": not args.no_mavlink,
+        "vehicles": list(args.vehicle) or None,
+        "speedup": None if args.no_mavlink else _speedup(args),
+        "realtime": args.realtime,
         "zenoh": not args.no_zenoh,
         "incident": args.incident,
         "versions": {
@@ -139,6 +175,30 @@ def _settings(args: argparse.Namespace, scenario: Any, minutes: int) -> dict[str
     }
 
 
+def _speedup(args: argparse.Namespace) -> float:
+    if args.speedup is not None:
+        return float(args.speedup)
+    return 1.0 if (args.vehicle or args.realtime) else DEFAULT_SPEEDUP
+
+
+def _options(args: argparse.Namespace):
+    from gcs_bridge.loop import LoopConfig, LoopOptions, PublisherOptions
+
+    return LoopOptions(
+        mavlink=not args.no_mavlink,
+        vehicles=tuple(args.vehicle),
+        config=LoopConfig(speedup=_speedup(args), realtime=args.realtime),
+        publisher=PublisherOptions(
+            enabled=not args.no_zenoh,
+            incident=args.incident,
+            listen=args.zenoh_listen,
+            connect=args.zenoh_connect,
+            config=args.zenoh_config,
+        ),
+        progress=not args.no_progress,
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     if args.case is None and args.scenario is None:
         args.case = 1
@@ -147,12 +207,6 @@ def run(args: argparse.Namespace) -> int:
     _check(args, horizon)
     minutes = args.minutes or horizon
     controller = _controller(args, scenario)
-    if not (args.no_mavlink and args.no_zenoh):
-        print(
-            "note: the MAVLink/Zenoh loopback is not part of `run` yet; "
-            "drones move in-process and nothing is published",
-            file=sys.stderr,
-        )
     out = args.out or Path("runs") / (
         f"{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}-case{args.case or scenario.key}"
         f"-{scenario.spread.name}"
@@ -161,35 +215,29 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CliError(f"--out {out}: cannot create the folder ({exc.strerror})") from exc
-    from gcs_bridge.output import RunWriter
-    from gcs_bridge.progress import minute_progress
+    from gcs_bridge.loop import Stopped, VehicleError, run_loop
     from gcs_bridge.report import final_maps_png, timeline_png
-    from sim.episode import run_episode
 
-    writer = RunWriter(out, scenario, _settings(args, scenario, minutes))
     stop = _StopRequest()
     try:
-        with stop.installed(), minute_progress(minutes, disabled=args.no_progress) as advance:
-
-            def on_minute(record):
-                writer(record)
-                advance(record)
-                stop.check()
-
-            result = run_episode(
+        with stop.installed():
+            result, writer = run_loop(
                 scenario,
                 args.seed,
                 controller,
+                out=out,
+                settings=_settings(args, scenario, minutes),
+                options=_options(args),
                 minutes=minutes,
                 perfect_information=args.perfect_information,
-                on_minute=on_minute,
+                interrupt=stop.check,
             )
-    except _Stopped as stopped:
-        writer.abort(f"stopped by {stopped.args[0]}")
-        minutes_done = 0 if writer.last is None else writer.last.t + 1
-        print(f"stopped after {minutes_done} minutes; what was done is in {out}", file=sys.stderr)
+    except VehicleError as exc:
+        raise CliError(str(exc), status=1) from None
+    except Stopped:
+        last = _last_minute(out)
+        print(f"stopped after {last} minutes; what was done is in {out}", file=sys.stderr)
         return 130
-    writer.finish(result.summary)
     if writer.last is not None:
         title = (
             f"{scenario.name} - {scenario.spread.name} - seed {args.seed} - "
@@ -201,10 +249,25 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{s['status']}: {s['resources_destroyed']:.0f} resources destroyed, "
         f"{s['burning_cells']} cells burning, ring {s['ring_radius_m']:.1f} m, "
-        f"{s['drops']} drops, {s['wall_time_s']:.1f} s"
+        f"{s['drops']} drops, {s['keepout_incursions']} keep-out incursions, "
+        f"{s['wall_time_s']:.1f} s"
     )
+    mav = writer.extra.get("mavlink")
+    if mav is not None:
+        lost = ", ".join(f"{v['sysid']} at t = {v['t_min']}" for v in mav["vehicles_lost"])
+        print(
+            f"MAVLink: {mav['missions_uploaded']} missions and {mav['fences_uploaded']} fences "
+            f"uploaded, {mav['upload_failures']} failed uploads"
+            + (f", vehicles lost: {lost}" if lost else "")
+        )
     print(f"output: {out}")
     return 0
+
+
+def _last_minute(out: Path) -> int:
+    import json
+
+    return int(json.loads((out / "summary.json").read_text()).get("minutes_done", 0))
 
 
 class _Stopped(Exception):
@@ -235,4 +298,6 @@ class _StopRequest:
 
     def check(self) -> None:
         if self.signal is not None:
-            raise _Stopped(self.signal)
+            from gcs_bridge.loop import Stopped
+
+            raise Stopped(self.signal)

@@ -1,0 +1,47 @@
+"""The whole loop of a run: the fire world's episode with the drones as MAVLink vehicles.
+
+Layers, each importing only those above it:
+
+- ``frame``: the scenario's airspace on the Earth (cells <-> WGS84, fence polygons);
+- ``fanout``: several vehicle links as one link for one ground station;
+- ``vehicles``: spawned ``wildfire-gcs vehicle`` processes, or links to running vehicles;
+- ``fleet``: :class:`MavlinkFleet`, the :class:`sim.episode.Fleet` that flies them
+  (missions, keep-out fences, lockstep minutes, positions and safety from telemetry);
+- ``helicopters``: where each S-70 is, minute by minute;
+- ``publisher``: the :class:`Publisher` seam for the Zenoh bus, and :class:`NullPublisher`;
+- ``runner``: :func:`run_loop`, one run with its output folder and display.
+
+Errors: a vehicle that cannot take part (not there, wrong type, outside the operating area,
+refusing to arm) raises :class:`VehicleError` before the run starts; what vehicles do during
+the run (refused uploads, lost links) is recorded, never raised.
+"""
+
+from gcs_bridge.loop.fleet import LoopConfig, MavlinkFleet
+from gcs_bridge.loop.frame import AirspaceMap
+from gcs_bridge.loop.publisher import (
+    Advisory,
+    NullPublisher,
+    Publisher,
+    PublisherOptions,
+    open_publisher,
+)
+from gcs_bridge.loop.runner import KeepAlive, LoopOptions, Stopped, run_loop, start_fleet
+from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
+
+__all__ = [
+    "Advisory",
+    "AirspaceMap",
+    "KeepAlive",
+    "LoopConfig",
+    "LoopOptions",
+    "MavlinkFleet",
+    "NullPublisher",
+    "Publisher",
+    "PublisherOptions",
+    "Stopped",
+    "VehicleError",
+    "VehicleLinks",
+    "open_publisher",
+    "run_loop",
+    "start_fleet",
+]

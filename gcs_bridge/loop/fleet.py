@@ -1,0 +1,598 @@
+"""The drones as MAVLink vehicles: a :class:`sim.episode.Fleet` over one ground station.
+
+Each minute the episode asks where the drones are (:meth:`MavlinkFleet.arrive`) and tells
+them where to go (:meth:`MavlinkFleet.fly`):
+
+- ``fly``: the keep-out fence is swapped when the advised drops change (the operating-area
+  inclusion polygon plus one exclusion polygon per advised axis of advance, on every live
+  vehicle), then each drone whose target cell changed gets a waypoint mission to it
+  (home, the cell centre with a hold), uploaded and verified by downloading it back. A
+  refused or timed-out upload is retried; if every attempt fails the drone goes on with its
+  last mission, and the timeline says so.
+- ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
+  received after its mission was verified) is within the waypoint radius of its target
+  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds); with
+  ``realtime`` it ends a wall-clock minute (over ``speedup``) after the last one began.
+  Where the drone is then is what it observes from: a fix within the waypoint radius of a
+  cell centre counts as that centre, anything else as the exact fix; its pictures are
+  taken on the line from where it was at the last minute to there.
+
+Every fix is kept for ``tracks.csv`` and for the safety figures: the closest approach of
+the two drones (each fix against the other drone's latest) and every fix within D_m of an
+axis of advance while that axis is flown (from the departure toward the drop minute's cell
+until the fence comes down after the drop). A vehicle silent for ``link_loss_timeout_s``
+is lost: it is held where it was last seen and observes nothing, until (if ever) its
+heartbeat comes back.
+
+The ground station is driven from this thread only; while a planner thinks (in a worker
+thread, :meth:`MavlinkFleet.while_pumping`) it keeps pumping, so heartbeats and telemetry
+keep flowing and a lost vehicle is noticed.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+from gcs_bridge.loop.fanout import FanoutLink
+from gcs_bridge.loop.frame import AirspaceMap
+from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
+from gcs_bridge.mavlink import (
+    CommandConfig,
+    GroundStation,
+    Message,
+    StationConfig,
+    TransferConfig,
+    upload_and_verify,
+)
+from gcs_bridge.mavlink._wire import mavlink
+from mission import MissionItem, MissionType, waypoint_mission
+from sim.airspace import Position, distance_to_aoa_m, move, split_joint
+from sim.drops import AOA
+from sim.episode import FleetFix, Point
+from sim.scenario import Scenario
+from sim.vehicle.modes import FlightMode, custom_mode
+
+__all__ = ["Fix", "LoopConfig", "MavlinkFleet"]
+
+T = TypeVar("T")
+
+MULTIROTORS = {
+    mavlink.MAV_TYPE_QUADROTOR: "quadrotor",
+    mavlink.MAV_TYPE_COAXIAL: "coaxial",
+    mavlink.MAV_TYPE_HEXAROTOR: "hexarotor",
+    mavlink.MAV_TYPE_OCTOROTOR: "octorotor",
+    mavlink.MAV_TYPE_TRICOPTER: "tricopter",
+    mavlink.MAV_TYPE_DODECAROTOR: "dodecarotor",
+    getattr(mavlink, "MAV_TYPE_DECAROTOR", 35): "decarotor",
+    getattr(mavlink, "MAV_TYPE_GENERIC_MULTIROTOR", 43): "multirotor",
+}
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """How the loop flies the vehicles.
+
+    ``speedup``: the vehicles' simulated seconds per wall second (for waits). ``realtime``:
+    minutes last a wall-clock minute over ``speedup``. ``acceptance_radius_m``: the
+    waypoints' radius, also how close a fix must be to count as the cell centre.
+    ``minute_s``: the longest wait for the drones, in simulated seconds. ``hold_s``: how long
+    a drone holds at its waypoint (an hour: until its next mission, its goal fixed at the
+    cell centre). ``upload_attempts``:
+    verified uploads tried before a drone keeps its last plan. ``discover_s``: how long to
+    wait for each vehicle to be heard, wall seconds. ``link_loss_timeout_s``: a vehicle
+    silent this long (wall) is lost.
+    """
+
+    speedup: float = 20.0
+    realtime: bool = False
+    acceptance_radius_m: float = 2.0
+    minute_s: float = 60.0
+    hold_s: float = 3600.0
+    upload_attempts: int = 3
+    discover_s: float = 15.0
+    link_loss_timeout_s: float = 2.5
+
+    def sim_to_wall(self, seconds: float) -> float:
+        return seconds / self.speedup
+
+
+@dataclass(frozen=True)
+class Fix:
+    """One ``GLOBAL_POSITION_INT``: when (wall), where (WGS84, AMSL) and in the airspace."""
+
+    wall: float
+    lat: float
+    lon: float
+    alt_m: float
+    point: Point
+
+
+@dataclass
+class Drone:
+    """One vehicle as the loop knows it; ``index`` is the planner's drone (0 or 1)."""
+
+    index: int
+    sysid: int
+    url: str
+    flavour: str = "ardupilot"
+    home: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    target: Position | None = None
+    mission_ok_at: float = 0.0
+    fix: Fix | None = None
+    left: Point | None = None  # where the drone was at the last minute
+    cell: Position | None = None  # the cell the planner last saw it in
+    lost_at: float | None = None
+    last_heard: float = 0.0
+    reached_seq: int | None = None
+    current_seq: int | None = None
+
+    @property
+    def live(self) -> bool:
+        return self.lost_at is None
+
+
+@dataclass
+class Counters:
+    missions_uploaded: int = 0
+    fences_uploaded: int = 0
+    upload_retries: int = 0
+    upload_failures: int = 0
+    transfer_retries: int = 0
+    link_losses: int = 0
+    lockstep_timeouts: int = 0
+    vehicles_lost: list[dict[str, Any]] = field(default_factory=list)
+
+
+class MavlinkFleet:
+    """A :class:`sim.episode.Fleet` of MAVLink vehicles; build it with :meth:`start`."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        vehicles: VehicleLinks,
+        config: LoopConfig,
+        where: AirspaceMap | None = None,
+        interrupt: Callable[[], None] = lambda: None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.scenario = scenario
+        self.vehicles = vehicles
+        self.config = config
+        self.where = where or AirspaceMap(scenario)
+        self.interrupt = interrupt
+        self.clock = clock
+        self.link = FanoutLink(vehicles.links, self._on_message)
+        station_config = StationConfig(
+            link_loss_timeout_s=config.link_loss_timeout_s,
+            transfer=TransferConfig(timeout_s=1.0, item_timeout_s=0.25, max_retries=3),
+            command=CommandConfig(timeout_s=1.0, max_retries=3),
+        )
+        self.station = GroundStation(self.link, config=station_config, on_lost=self._on_lost)
+        self.drones: list[Drone] = []
+        self.counters = Counters()
+        self.events: list[str] = []
+        self.fence_axes: tuple[AOA, ...] | None = None
+        self.t = -1  # the minute being flown; -1 while taking off
+        self.started = clock()
+        self._interval_start = self.started
+        self._interval: list[tuple[int, Fix]] = []  # (sysid, fix) since the last arrive
+        self._since_fly: list[Fix] = []  # fixes since the last fly: the flight and the hold
+        self._tracks: list[tuple[float, int, Fix]] = []  # closed: (t_min, sysid, fix)
+        self._flown: tuple[AOA, ...] = ()
+        self._flight_started = self.started
+        self._minute_started = self.started
+        self.min_sep = float("inf")
+        self.incursions = 0
+
+    # -- the ground station's input ----------------------------------------------------------
+    def _drone(self, sysid: int) -> Drone | None:
+        return next((d for d in self.drones if d.sysid == sysid), None)
+
+    def _on_message(self, index: int, msg: Message) -> None:
+        drone = self._drone(msg.get_srcSystem())
+        if drone is None:
+            return
+        kind = msg.get_type()
+        now = self.clock()
+        drone.last_heard = now
+        if kind == "HEARTBEAT" and not drone.live:
+            drone.lost_at = None
+            entry = [v for v in self.counters.vehicles_lost if v["sysid"] == drone.sysid][-1]
+            entry["back_s"] = round(now - self.started, 3)
+            self.events.append(f"vehicle {drone.sysid} heard again")
+        elif kind == "GLOBAL_POSITION_INT":
+            lat, lon, agl = msg.lat * 1e-7, msg.lon * 1e-7, msg.relative_alt / 1e3
+            fix = Fix(now, lat, lon, msg.alt / 1e3, self.where.point(lat, lon, agl))
+            self._record(drone, fix)
+        elif kind == "MISSION_ITEM_REACHED":
+            drone.reached_seq = msg.seq
+        elif kind == "MISSION_CURRENT":
+            drone.current_seq = msg.seq
+
+    def _record(self, drone: Drone, fix: Fix) -> None:
+        drone.fix = fix
+        if not drone.live:
+            return
+        self._interval.append((drone.sysid, fix))
+        self._since_fly.append(fix)
+        for other in self.drones:
+            if other is drone or not other.live or other.fix is None:
+                continue
+            if fix.wall - other.fix.wall <= 0.1:
+                self.min_sep = min(self.min_sep, self.where.metres(fix.point, other.fix.point))
+
+    def _on_lost(self, sysid: int) -> None:
+        drone = self._drone(sysid)
+        if drone is None or not drone.live:
+            return
+        now = self.clock()
+        drone.lost_at = now
+        self.counters.link_losses += 1
+        self.counters.vehicles_lost.append(
+            {
+                "sysid": sysid,
+                "drone": drone.index + 1,
+                "t_min": max(self.t, 0),
+                "last_heard_s": round(drone.last_heard - self.started, 3),
+                "noticed_s": round(now - self.started, 3),
+            }
+        )
+        self.events.append(f"vehicle {sysid} lost")
+
+    def pump(self, wait: float = 0.0) -> None:
+        self.station.pump(max_wait=wait)
+
+    def while_pumping(self, fn: Callable[[], T]) -> T:
+        """``fn()`` in a worker thread while this thread keeps the links alive."""
+        box: dict[str, Any] = {}
+
+        def work() -> None:
+            try:
+                box["value"] = fn()
+            except BaseException as exc:  # handed to the caller
+                box["error"] = exc
+
+        worker = threading.Thread(target=work, name="planner", daemon=True)
+        worker.start()
+        while worker.is_alive():
+            self.pump(0.02)
+            self.interrupt()
+            worker.join(0.0)
+        if "error" in box:
+            raise box["error"]
+        return box["value"]
+
+    def _wait(self, done: Callable[[], bool], timeout: float) -> bool:
+        """Pump until ``done()`` or ``timeout`` wall seconds; whether it was done."""
+        end = self.clock() + timeout
+        while not done():
+            if self.clock() >= end:
+                return False
+            self.pump(min(0.01, max(end - self.clock(), 0.0)))
+            self.interrupt()
+        return True
+
+    # -- taking off ----------------------------------------------------------------------------
+    def start(self) -> None:
+        """Find both vehicles, check them, put up the operating-area fence, take off, fly to
+        the start cells. :class:`VehicleError` if a vehicle cannot take part."""
+        self._discover()
+        self._upload_fence(())
+        for drone, cell in zip(self.drones, self.scenario.airspace.drone_start, strict=True):
+            if not self._upload_mission(drone, cell):  # type: ignore[arg-type]
+                raise VehicleError(f"{drone.url}: the start mission was refused")
+            self._take_off(drone, self.scenario.airspace.altitude_m(cell[2]))
+        if not self._wait(self._all_reached, 60.0 + self.config.sim_to_wall(180.0)):
+            late = [d.url for d in self.drones if not self._reached(d)]
+            raise VehicleError(f"{', '.join(late)}: did not reach the start cell")
+        self._close_interval(-1)
+        self._minute_started = self.clock()
+
+    def _discover(self) -> None:
+        links = self.vehicles.links
+        found: dict[int, int] = {}  # link index -> sysid
+        end = self.clock() + self.config.discover_s
+        while len(found) < len(links):
+            for info in self.station.telemetry.vehicles():
+                index = self.link.route.get(info.system_id)
+                if index is not None and index not in found:
+                    found[index] = info.system_id
+            if self.clock() > end:
+                missing = [self.vehicles.urls[i] for i in range(len(links)) if i not in found]
+                raise VehicleError(
+                    f"{', '.join(missing)}: no vehicle heard within {self.config.discover_s:g} s"
+                )
+            self.pump(0.05)
+        for index in range(len(links)):
+            sysid = found[index]
+            url = self.vehicles.urls[index]
+            info = self.station.telemetry.vehicle(sysid)
+            assert info is not None
+            if info.vehicle_type not in MULTIROTORS:
+                raise VehicleError(
+                    f"{url}: system {sysid} is MAV_TYPE {info.vehicle_type}, not a multirotor"
+                )
+            if self._drone(sysid) is not None:
+                raise VehicleError(f"{url}: system id {sysid} is already taken by another vehicle")
+            flavour = "px4" if info.autopilot == mavlink.MAV_AUTOPILOT_PX4 else "ardupilot"
+            self.drones.append(Drone(index, sysid, url, flavour, last_heard=self.clock()))
+        for drone in self.drones:
+            if not self._wait(lambda d=drone: d.fix is not None, 5.0):
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} sends no position")
+            fix = drone.fix
+            assert fix is not None
+            if not self.where.in_operating_area(fix.lat, fix.lon):
+                raise VehicleError(
+                    f"{drone.url}: vehicle {drone.sysid} is at {fix.lat:.6f},{fix.lon:.6f}, "
+                    "outside the incident's operating area (the fire grid and 100 m around it)"
+                )
+            pos = self.station.telemetry.position(drone.sysid)
+            assert pos is not None
+            drone.home = (fix.lat, fix.lon, pos.alt_m - pos.relative_alt_m)
+            self.vehicles.name_tlog(drone.index, drone.sysid)
+            self._stream_positions(drone)
+
+    def _stream_positions(self, drone: Drone) -> None:
+        """Ask for ``GLOBAL_POSITION_INT`` ten times a simulated second (at most 50 Hz)."""
+        interval_us = max(20_000.0, 100_000.0 / self.config.speedup)
+        self.station.command(
+            drone.sysid,
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+            (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, interval_us),
+        )
+
+    def _mode(self, drone: Drone, mode: FlightMode) -> bool:
+        number = custom_mode(drone.flavour, mode)
+        if drone.flavour == "px4":
+            params: tuple[float, ...] = (1.0, (number >> 16) & 0xFF, (number >> 24) & 0xFF)
+        else:
+            params = (1.0, float(number))
+        return self.station.command(drone.sysid, mavlink.MAV_CMD_DO_SET_MODE, params).ok
+
+    def _take_off(self, drone: Drone, alt_agl: float) -> None:
+        pos = self.station.telemetry.position(drone.sysid)
+        airborne = pos is not None and pos.relative_alt_m > 1.0
+        if not airborne:
+            if not self._mode(drone, FlightMode.GUIDED):
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused GUIDED mode")
+            arm = self.station.command(drone.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1,))
+            if not arm.ok:
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused to arm")
+            alt = alt_agl + (drone.home[2] if drone.flavour == "px4" else 0.0)
+            takeoff = self.station.command(
+                drone.sysid, mavlink.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, float("nan"), 0, 0, alt)
+            )
+            if not takeoff.ok:
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused to take off")
+
+            def climbed() -> bool:
+                p = self.station.telemetry.position(drone.sysid)
+                return p is not None and p.relative_alt_m > alt_agl - 1.0
+
+            if not self._wait(climbed, 30.0 + self.config.sim_to_wall(120.0)):
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} did not climb")
+        if not self._mode(drone, FlightMode.AUTO):
+            raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused AUTO mode")
+
+    # -- uploads -------------------------------------------------------------------------------
+    def _verified(self, drone: Drone, items: list[MissionItem], kind: MissionType) -> bool:
+        """Upload and verify, retried; False (and the timeline told) if every attempt failed."""
+        what = "mission" if kind == MissionType.MISSION else "fence"
+        attempts = self.config.upload_attempts
+        for attempt in range(1, attempts + 1):
+            if not drone.live:
+                return False
+            result = upload_and_verify(self.station, drone.sysid, items, kind)
+            self.counters.transfer_retries += result.upload.retries + (
+                result.download.retries if result.download is not None else 0
+            )
+            if result.ok:
+                return True
+            self.events.append(
+                f"vehicle {drone.sysid} {what} upload failed ({result.describe()}), "
+                f"attempt {attempt}/{attempts}"
+            )
+            if attempt < attempts:
+                self.counters.upload_retries += 1
+        self.counters.upload_failures += 1
+        self.events.append(f"vehicle {drone.sysid} keeps its last {what}")
+        return False
+
+    def _upload_fence(self, axes: tuple[AOA, ...]) -> None:
+        items = self.where.fence(axes).to_items()
+        for drone in self.drones:
+            if drone.live and self._verified(drone, items, MissionType.FENCE):
+                self.counters.fences_uploaded += 1
+        self.fence_axes = axes
+
+    def _upload_mission(self, drone: Drone, cell: Position) -> bool:
+        lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
+        items = waypoint_mission(
+            [(lat, lon, agl)],
+            flavour=drone.flavour,  # type: ignore[arg-type]
+            home=drone.home,
+            acceptance_radius_m=self.config.acceptance_radius_m,
+            hold_s=self.config.hold_s,
+        )
+        if not self._verified(drone, items, MissionType.MISSION):
+            return False
+        self.counters.missions_uploaded += 1
+        drone.target = cell
+        drone.mission_ok_at = self.clock()
+        return True
+
+    # -- the Fleet protocol --------------------------------------------------------------------
+    def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None:
+        self._count_incursions()
+        self.t = t
+        if keepouts != self.fence_axes:
+            self._upload_fence(keepouts)
+        if moves is not None:
+            for drone, m in zip(self.drones, split_joint(moves), strict=True):
+                if drone.live and drone.cell is not None:
+                    cell = move(drone.cell, m)
+                    if cell != drone.target:
+                        self._upload_mission(drone, cell)
+        self._flight_started = self.clock()
+
+    def arrive(self, t: int) -> FleetFix | None:
+        if t > 0:
+            self._lockstep()
+        self._close_interval(t - 1)
+        self.t = t
+        self._minute_started = self.clock()
+        if t < self.scenario.timeline.drones_on_station_min:
+            return None
+        cells, paths, lost = [], [], []
+        for drone in self.drones:
+            if not drone.live or drone.fix is None:
+                cell = drone.cell or drone.target or (0, 0, 0)
+                cells.append(cell)
+                paths.append((cell, cell))
+                lost.append(True)
+                continue
+            reached = self.snapped(drone.fix.point)
+            left = drone.left if drone.left is not None else reached
+            drone.left = reached
+            drone.cell = self.where.nearest_cell(reached)
+            cells.append(drone.cell)
+            paths.append((left, reached))
+            lost.append(False)
+        return FleetFix(tuple(cells), tuple(paths), tuple(lost))  # type: ignore[arg-type]
+
+    def account(self, t: int, flown: tuple[AOA, ...]) -> None:
+        self._flown = flown
+
+    def safety(self) -> tuple[float | None, int]:
+        return (None if self.min_sep == float("inf") else self.min_sep), self.incursions
+
+    # -- minutes -------------------------------------------------------------------------------
+    def snapped(self, p: Point) -> Point:
+        """The cell centre within the waypoint radius of ``p``, else ``p`` itself."""
+        cell = self.where.nearest_cell(p)
+        if self.where.metres(p, cell) <= self.config.acceptance_radius_m:
+            return cell
+        return p
+
+    def _reached(self, drone: Drone) -> bool:
+        fix, target = drone.fix, drone.target
+        if not drone.live or target is None:
+            return True
+        if fix is None or fix.wall <= drone.mission_ok_at:
+            return False
+        return self.where.metres(fix.point, target) <= self.config.acceptance_radius_m
+
+    def _all_reached(self) -> bool:
+        return all(self._reached(d) for d in self.drones)
+
+    def _lockstep(self) -> None:
+        cfg = self.config
+        if cfg.realtime:
+            end = self._minute_started + cfg.sim_to_wall(60.0)
+            self._wait(lambda: False, max(end - self.clock(), 0.0))
+            return
+        bound = self._flight_started + cfg.sim_to_wall(cfg.minute_s) - self.clock()
+        if not self._wait(self._all_reached, max(bound, 0.0)):
+            self.counters.lockstep_timeouts += 1
+            late = [str(d.sysid) for d in self.drones if not self._reached(d)]
+            self.events.append(f"vehicle {','.join(late)} not at its cell at the minute's end")
+
+    def _count_incursions(self) -> None:
+        """Fixes since the last ``fly`` within D_m of an axis flown this minute."""
+        sc = self.scenario
+        for fix in self._since_fly if self._flown else ():
+            for axis in self._flown:
+                if distance_to_aoa_m(fix.point, axis, sc) < sc.airspace.keepout_m:
+                    self.incursions += 1
+        self._flown = ()
+        self._since_fly = []
+
+    def _close_interval(self, t: int) -> None:
+        """Give the fixes since the last minute boundary their minutes (t plus the fraction)."""
+        now = self.clock()
+        span = max(now - self._interval_start, 1e-9)
+        for sysid, fix in self._interval:
+            self._tracks.append((t + (fix.wall - self._interval_start) / span, sysid, fix))
+        self._interval_start = now
+        self._interval = []
+
+    # -- what the run reads --------------------------------------------------------------------
+    def take_tracks(self) -> list[tuple[float, int, Fix]]:
+        out, self._tracks = self._tracks, []
+        return out
+
+    def take_events(self) -> list[str]:
+        out, self.events = self.events, []
+        return out
+
+    def aircraft(self) -> list[dict[str, Any]]:
+        """The drones as aircraft, from their latest fixes."""
+        out = []
+        for d in self.drones:
+            if d.fix is None:
+                continue
+            pos = self.station.telemetry.position(d.sysid)
+            out.append(
+                {
+                    "id": f"uas-{d.sysid}",
+                    "kind": "uas",
+                    "lat": d.fix.lat,
+                    "lon": d.fix.lon,
+                    "alt_m": d.fix.alt_m,
+                    "extra": {
+                        "sysid": d.sysid,
+                        "link": "ok" if d.live else "lost",
+                        "heading_deg": None if pos is None else pos.heading_deg,
+                        "mission_progress": self.progress(d),
+                    },
+                }
+            )
+        return out
+
+    def progress(self, drone: Drone) -> str:
+        if not drone.live:
+            return "lost"
+        if drone.target is None:
+            return "no mission"
+        return "at cell" if self._reached(drone) else "en route"
+
+    def summary(self) -> dict[str, Any]:
+        c = self.counters
+        stats = self.link.stats
+        return {
+            "vehicles": [
+                {"sysid": d.sysid, "drone": d.index + 1, "url": d.url, "autopilot": d.flavour}
+                for d in self.drones
+            ],
+            "missions_uploaded": c.missions_uploaded,
+            "fences_uploaded": c.fences_uploaded,
+            "upload_retries": c.upload_retries,
+            "upload_failures": c.upload_failures,
+            "transfer_retries": c.transfer_retries,
+            "link_losses": c.link_losses,
+            "lockstep_timeouts": c.lockstep_timeouts,
+            "vehicles_lost": list(c.vehicles_lost),
+            "messages_sent": stats.sent,
+            "messages_received": stats.received,
+            "bad_frames": stats.bad_data,
+            "speedup": self.config.speedup,
+            "realtime": self.config.realtime,
+        }
+
+    def finish(self) -> None:
+        """Close the last interval (its fixes get minutes) and count what it holds."""
+        self._count_incursions()
+        self._close_interval(self.t)
+
+    def close(self, land: bool = True) -> None:
+        """Send vehicles we did not spawn home (RTL), stop what we spawned, close the links."""
+        if land and not self.vehicles.processes:
+            for drone in self.drones:
+                if drone.live:
+                    self._mode(drone, FlightMode.RTL)
+        self.station.close()
+        self.vehicles.close()

@@ -1,0 +1,95 @@
+"""The scenario's grids on the Earth: airspace cells as waypoints, telemetry as cells.
+
+:class:`AirspaceMap` wraps the incident frame of a scenario (:class:`mission.IncidentFrame`
+at ``scenario.origin``, the north-west corner of the fire grid) with the scenario's own
+airspace levels (level k at ``level0_alt_m + k * cell_m`` above ground, the ground taken
+at the origin's altitude). Airspace positions are fractional ``(row, col, level)``: the
+integers are cell centres, as in :mod:`sim.airspace`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from mission import (
+    AirspaceGrid,
+    FencePlan,
+    FireGrid,
+    IncidentFrame,
+    PolygonFence,
+    aoa_exclusion,
+    operating_area,
+    point_in_polygon,
+    polygon_to_local,
+)
+from sim.drops import AOA
+from sim.episode import Point
+from sim.scenario import Scenario
+
+__all__ = ["AirspaceMap"]
+
+
+class AirspaceMap:
+    """Conversions between a scenario's airspace and WGS84 (altitudes above the ground)."""
+
+    def __init__(self, scenario: Scenario, operating_margin_m: float = 100.0) -> None:
+        self.scenario = scenario
+        a = scenario.airspace
+        lat, lon, alt = scenario.origin
+        self.incident = IncidentFrame(
+            lat,
+            lon,
+            alt,
+            FireGrid(scenario.rows, scenario.cols, scenario.cell_m),
+            AirspaceGrid(a.rows, a.cols, a.cell_m, a.levels, a.cell_m),
+        )
+        self.ground_m = alt
+        self.operating_area = operating_area(self.incident, operating_margin_m)
+
+    # -- positions -------------------------------------------------------------------------
+    def geodetic(self, p: Point) -> tuple[float, float, float]:
+        """(lat, lon, metres above ground) of an airspace position."""
+        lat, lon, _ = self.incident.airspace_to_geodetic(p[0], p[1], 0.0)
+        return float(lat), float(lon), self.scenario.airspace.altitude_m(p[2])
+
+    def point(self, lat: float, lon: float, agl_m: float) -> Point:
+        """The fractional airspace position of a fix ``agl_m`` metres above the ground."""
+        row, col, _ = self.incident.geodetic_to_airspace(lat, lon, 0.0)
+        a = self.scenario.airspace
+        return float(row), float(col), (agl_m - a.level0_alt_m) / a.cell_m
+
+    def metres(self, p: Point, q: Point) -> float:
+        """3-D distance (m) between two airspace positions."""
+        return self.scenario.airspace.cell_m * math.dist(p, q)
+
+    def nearest_cell(self, p: Point) -> tuple[int, int, int]:
+        """The airspace cell whose centre is nearest ``p``, clipped to the airspace."""
+        a = self.scenario.airspace
+        limits = (a.rows, a.cols, a.levels)
+        return tuple(int(np.clip(round(v), 0, n - 1)) for v, n in zip(p, limits, strict=True))  # type: ignore[return-value]
+
+    def home_below(self, cell: Sequence[int]) -> tuple[float, float, float]:
+        """(lat, lon, alt AMSL) on the ground below an airspace cell: a take-off point."""
+        lat, lon, _ = self.geodetic((float(cell[0]), float(cell[1]), 0.0))
+        return lat, lon, self.ground_m
+
+    def in_operating_area(self, lat: float, lon: float) -> bool:
+        local = polygon_to_local(self.incident.local, self.operating_area.vertices)
+        east, north, _ = self.incident.local.to_local(lat, lon, self.ground_m)
+        return bool(point_in_polygon(np.array([float(east), float(north)]), local))
+
+    # -- fences ----------------------------------------------------------------------------
+    def keepout(self, aoa: AOA) -> PolygonFence:
+        """The exclusion polygon around an axis of advance (fire-grid coordinates): every
+        point within D_m (``airspace.keepout_m``) of it."""
+        (r0, c0), (r1, c1) = aoa
+        lat, lon = self.incident.fire_to_geodetic(np.array([r0, r1]), np.array([c0, c1]))
+        start, end = (float(lat[0]), float(lon[0])), (float(lat[1]), float(lon[1]))
+        return aoa_exclusion(self.incident.local, start, end, self.scenario.airspace.keepout_m)
+
+    def fence(self, keepouts: Sequence[AOA] = ()) -> FencePlan:
+        """The operating-area inclusion polygon and an exclusion polygon per keep-out."""
+        return FencePlan((self.operating_area, *(self.keepout(a) for a in keepouts)))

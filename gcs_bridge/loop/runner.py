@@ -1,0 +1,241 @@
+"""One run of the whole loop: the episode with its fleet, the output folder, the publisher,
+the progress display.
+
+:func:`run_loop` runs :func:`sim.episode.run_episode` once: with MAVLink the fleet is a
+:class:`~gcs_bridge.loop.fleet.MavlinkFleet` (spawned vehicles, or those of ``--vehicle``)
+and the controller decides in a worker thread while the ground station keeps pumping;
+without, the drones move in-process. After every minute the same glue runs either way:
+the timeline row (with the minute's MAVLink events), the drone positions for tracks.csv,
+the aircraft (drones and helicopters) and any advisory for the publisher, the display.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gcs_bridge.loop.fleet import LoopConfig, MavlinkFleet
+from gcs_bridge.loop.frame import AirspaceMap
+from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
+from gcs_bridge.loop.publisher import Publisher, PublisherOptions, advisory_for, open_publisher
+from gcs_bridge.loop.vehicles import VehicleLinks
+from gcs_bridge.output import RunWriter
+from gcs_bridge.progress import DroneStatus, minute_progress
+from sim.drops import axis_of_advance
+from sim.episode import (
+    Controller,
+    Decision,
+    EpisodeResult,
+    InProcessFleet,
+    MinuteRecord,
+    View,
+    run_episode,
+)
+from sim.scenario import Scenario
+
+__all__ = ["KeepAlive", "LoopOptions", "Stopped", "run_loop", "start_fleet"]
+
+MinuteHook = Callable[[MinuteRecord, "MavlinkFleet | None"], None]
+
+
+class Stopped(Exception):
+    """The run was asked to stop (``args[0]`` says by what, e.g. ``SIGTERM``)."""
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """``mavlink``: fly vehicles (else in-process); ``vehicles``: connection strings of
+    running vehicles, one per drone (empty: spawn them); ``config``: how to fly them;
+    ``publisher``: Zenoh settings; ``progress``: show the display."""
+
+    mavlink: bool = True
+    vehicles: tuple[str, ...] = ()
+    config: LoopConfig = field(default_factory=LoopConfig)
+    publisher: PublisherOptions = field(default_factory=lambda: PublisherOptions(False))
+    progress: bool = True
+
+
+class KeepAlive:
+    """A controller deciding in a worker thread while the fleet's ground station pumps."""
+
+    def __init__(self, inner: Controller, fleet: MavlinkFleet) -> None:
+        self.inner = inner
+        self.fleet = fleet
+
+    def decide(self, view: View) -> Decision:
+        return self.fleet.while_pumping(lambda: self.inner.decide(view))
+
+
+def start_fleet(
+    scenario: Scenario, out: Path, options: LoopOptions, interrupt: Callable[[], None]
+) -> MavlinkFleet:
+    """Open the vehicles' links (spawning the vehicles unless given), take off, fly to the
+    start cells. :class:`~gcs_bridge.loop.vehicles.VehicleError` if one cannot take part."""
+    where = AirspaceMap(scenario)
+    if options.vehicles:
+        vehicles = VehicleLinks.connect(list(options.vehicles), out)
+    else:
+        homes = [where.home_below(c) for c in scenario.airspace.drone_start]
+        vehicles = VehicleLinks.spawn(homes, options.config.speedup, out)
+    fleet = MavlinkFleet(scenario, vehicles, options.config, where, interrupt)
+    try:
+        fleet.start()
+    except BaseException:
+        fleet.close(land=False)
+        raise
+    return fleet
+
+
+@dataclass
+class _Minutes:
+    """What happens after every minute, with or without MAVLink."""
+
+    scenario: Scenario
+    where: AirspaceMap
+    writer: RunWriter
+    publisher: Publisher
+    fleet: MavlinkFleet | None
+    advance: Callable[..., None]
+    interrupt: Callable[[], None]
+    hooks: Sequence[MinuteHook]
+    helicopters: HelicopterModel = field(default_factory=HelicopterModel.from_data)
+
+    def __call__(self, record: MinuteRecord) -> None:
+        fleet = self.fleet
+        if fleet is not None:
+            record.metrics["mavlink_events"] = "; ".join(fleet.take_events())
+        self.writer(record)
+        self.writer.tracks(self.tracks(record))
+        if fleet is not None:
+            self.writer.extra["mavlink"] = fleet.summary()
+        if record.decision.drops:
+            drop_t = self.next_drop(record.t)
+            if drop_t is not None:
+                aoas = tuple(axis_of_advance(d, self.scenario) for d in record.decision.drops)
+                self.publisher.on_advisory(
+                    advisory_for(
+                        record, drop_t, record.decision.drops, aoas, self.scenario, self.where
+                    )
+                )
+        self.publisher.on_minute(record, self.aircraft(record))
+        for hook in self.hooks:
+            hook(record, fleet)
+        self.advance(record, self.drone_lines(record), self.next_drop(record.t))
+        self.interrupt()
+
+    def next_drop(self, t: int) -> int | None:
+        tl = self.scenario.timeline
+        return next((u for u in range(t + 1, tl.minutes) if tl.is_drop_minute(u)), None)
+
+    def tracks(self, record: MinuteRecord) -> list[tuple[float, ...]]:
+        if self.fleet is not None:
+            return [
+                (t_min, sysid, f.lat, f.lon, f.alt_m, *f.point)
+                for t_min, sysid, f in self.fleet.take_tracks()
+            ]
+        rows = []
+        for k, cell in enumerate(record.drones or ()):
+            lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
+            rows.append((float(record.t), k + 1, lat, lon, self.where.ground_m + agl, *cell))
+        return rows
+
+    def aircraft(self, record: MinuteRecord) -> list[dict[str, Any]]:
+        if self.fleet is not None:
+            drones = self.fleet.aircraft()
+        else:
+            drones = []
+            for k, cell in enumerate(record.drones or ()):
+                lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
+                extra = {"sysid": k + 1, "link": "in-process", "mission_progress": "at cell"}
+                drones.append(
+                    {
+                        "id": f"uas-{k + 1}",
+                        "kind": "uas",
+                        "lat": lat,
+                        "lon": lon,
+                        "alt_m": self.where.ground_m + agl,
+                        "extra": extra,
+                    }
+                )
+        helicopters = helicopter_aircraft(
+            record.t,
+            record.drops,
+            int(record.metrics["helicopters"]),
+            self.scenario,
+            self.where,
+            self.helicopters,
+        )
+        return drones + helicopters
+
+    def drone_lines(self, record: MinuteRecord) -> list[DroneStatus]:
+        if self.fleet is None:
+            cells = record.drones or (None, None)
+            return [DroneStatus(f"uas-{k + 1}", c) for k, c in enumerate(cells)]  # type: ignore[arg-type]
+        lines = []
+        for d in self.fleet.drones:
+            p = None if d.fix is None else self.fleet.snapped(d.fix.point)
+            link = "link ok" if d.live else "LINK LOST"
+            lines.append(DroneStatus(f"uas-{d.sysid}", p, link, self.fleet.progress(d)))
+        return lines
+
+
+def run_loop(
+    scenario: Scenario,
+    seed: int,
+    controller: Controller,
+    *,
+    out: Path,
+    settings: dict[str, Any],
+    options: LoopOptions,
+    minutes: int | None = None,
+    perfect_information: bool = False,
+    interrupt: Callable[[], None] = lambda: None,
+    hooks: Sequence[MinuteHook] = (),
+) -> tuple[EpisodeResult, RunWriter]:
+    """Run one episode with its output folder; :class:`Stopped` (from ``interrupt``) or any
+    error leaves the folder valid up to the last whole minute and the vehicles stopped.
+
+    The vehicles are started first: a :class:`~gcs_bridge.loop.vehicles.VehicleError`
+    comes before anything of the run is written but their tlogs and logs.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    where = AirspaceMap(scenario)
+    fleet = start_fleet(scenario, out, options, interrupt) if options.mavlink else None
+    publisher = open_publisher(options.publisher, scenario)
+    writer = RunWriter(out, scenario, settings)
+    horizon = minutes or scenario.timeline.minutes
+    try:
+        with minute_progress(horizon, disabled=not options.progress) as advance:
+            glue = _Minutes(scenario, where, writer, publisher, fleet, advance, interrupt, hooks)
+            result = run_episode(
+                scenario,
+                seed,
+                controller if fleet is None else KeepAlive(controller, fleet),
+                minutes=minutes,
+                perfect_information=perfect_information,
+                on_minute=glue,
+                fleet=fleet if fleet is not None else InProcessFleet(scenario),
+            )
+        if fleet is not None:  # the last minute's flight and fixes
+            fleet.finish()
+            writer.tracks(glue.tracks(writer.last))  # type: ignore[arg-type]
+            writer.extra["mavlink"] = fleet.summary()
+            separation, incursions = fleet.safety()
+            result.summary.update(min_drone_separation_m=separation, keepout_incursions=incursions)
+        if options.publisher.enabled:
+            writer.extra["zenoh"] = publisher.counters()
+        writer.acks(publisher.acks())
+        writer.finish(result.summary)
+        return result, writer
+    except Stopped as stop:
+        writer.abort(f"stopped by {stop.args[0]}")
+        raise
+    except BaseException as exc:
+        writer.abort(f"failed: {exc}")
+        raise
+    finally:
+        publisher.close()
+        if fleet is not None:
+            fleet.close()

@@ -1,0 +1,120 @@
+"""Hard limits on the drones' moves: the helicopter's keep-outs and drones that are held.
+
+While a drop is advised (from ``advisory_lead_min`` minutes before it until it falls) the
+keep-out around its axis of advance stands, and it is a hard rule, not only the paper's
+penalty P_m: a move that ends within the keep-out band of an axis, or whose straight path
+passes within it, is pruned as a move off the airspace is. The band is D_m
+(``airspace.keepout_m``) plus ``margin_m``, so that a drone flying the move as a MAVLink
+vehicle also stays clear of the fence polygon uploaded around the axis (whose arcs reach a
+little beyond D_m and which the vehicle will not approach closer than its fence margin). A
+drone already inside the band may only move straight out of it: horizontally, getting farther
+from the axis all along its path by at least ``ESCAPE_SLOPE`` (sin 15 deg) metres per metre,
+and not into another axis' band; if it cannot, it may hold or change level. The slope is
+what the vehicle's fence needs: the exclusion polygon (:func:`mission.aoa_exclusion`, six
+vertices per end) has its edges within 15 deg of the true buffer's, and a vehicle inside a
+fence is let move only where it does not get deeper. A drone that is *held* (its vehicle
+lost) may only hover.
+
+:class:`MoveRules` is consulted only when one of these applies, so without an active
+keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airspace`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.airspace import (
+    MOVES,
+    N_MOVES,
+    Position,
+    centre_on_fire_grid,
+    distance_to_aoa_m,
+    joint_index,
+    move,
+    path_distance_to_aoa_m,
+    segment_distance,
+    split_joint,
+    valid_joint_actions,
+    valid_moves,
+)
+from sim.drops import AOA
+from sim.scenario import Scenario
+
+__all__ = ["ESCAPE_SLOPE", "HOVER", "MoveRules"]
+
+HOVER = MOVES.index("hover")
+#: metres farther from the axis per metre flown that a drone leaving a keep-out must make
+ESCAPE_SLOPE = math.sin(math.radians(15.0))
+_ESCAPE_SAMPLES = 20
+
+
+@dataclass(frozen=True)
+class MoveRules:
+    """The rules of one decision at minute ``t``.
+
+    ``keepouts`` bind the moves that arrive at minutes up to ``until_depth`` steps ahead
+    (the drop minute); ``band_m`` is the keep-out's half-width; ``held[i]`` holds drone i.
+    """
+
+    scenario: Scenario
+    keepouts: tuple[AOA, ...] = ()
+    until_depth: int = 0
+    band_m: float = 0.0
+    held: tuple[bool, bool] = (False, False)
+
+    @property
+    def key(self) -> tuple[object, ...]:
+        """What the allowed moves depend on besides the cells (for caches)."""
+        return (self.keepouts, self.until_depth, self.band_m, self.held)
+
+    def fenced(self, depth: int) -> bool:
+        """Whether the keep-outs bind the move made at ``depth`` (arriving at depth + 1)."""
+        return bool(self.keepouts) and depth + 1 <= self.until_depth
+
+    def binds(self, depth: int) -> bool:
+        return any(self.held) or self.fenced(depth)
+
+    def joint_actions(self, p1: Position, p2: Position, depth: int) -> list[int]:
+        """The joint moves of :func:`sim.airspace.valid_joint_actions` these rules allow."""
+        valid = valid_joint_actions(p1, p2, self.scenario.airspace)
+        if not self.binds(depth):
+            return valid
+        ok1, ok2 = self.moves(p1, 0, depth), self.moves(p2, 1, depth)
+        kept = [a for a in valid if split_joint(a)[0] in ok1 and split_joint(a)[1] in ok2]
+        return kept or [joint_index(HOVER, HOVER)]
+
+    def moves(self, p: Position, drone: int, depth: int) -> set[int]:
+        """The single moves drone ``drone`` at ``p`` may make at ``depth``."""
+        if self.held[drone]:
+            return {HOVER}
+        if not self.fenced(depth):
+            return set(range(N_MOVES))
+        sc = self.scenario
+        everything = set(valid_moves(p, sc.airspace))
+        inside = [a for a in self.keepouts if distance_to_aoa_m(p, a, sc) < self.band_m]
+        others = [a for a in self.keepouts if a not in inside]
+
+        def clear(q: Position) -> bool:
+            return all(path_distance_to_aoa_m(p, q, a, sc) >= self.band_m for a in others)
+
+        if not inside:
+            return {m for m in everything if clear(move(p, m))}
+        out = set()
+        for m in everything:
+            q = move(p, m)
+            if q[:2] != p[:2] and clear(q) and all(self.leaves(p, q, a) for a in inside):
+                out.add(m)
+        return out or {m for m in everything if move(p, m)[:2] == p[:2]}
+
+    def leaves(self, p: Position, q: Position, aoa: AOA) -> bool:
+        """Whether the straight path p -> q moves away from ``aoa`` all along, by at least
+        ``ESCAPE_SLOPE`` metres per metre flown."""
+        sc = self.scenario
+        a, b = np.array(centre_on_fire_grid(p, sc)), np.array(centre_on_fire_grid(q, sc))
+        points = a + np.linspace(0.0, 1.0, _ESCAPE_SAMPLES + 1)[:, None] * (b - a)
+        d = np.array([segment_distance(tuple(x), *aoa) for x in points]) * sc.cell_m
+        step = float(np.linalg.norm(b - a)) * sc.cell_m / _ESCAPE_SAMPLES
+        return bool(np.all(np.diff(d) >= ESCAPE_SLOPE * step - 1e-9))
