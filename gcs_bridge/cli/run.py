@@ -74,6 +74,13 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
         help="fly a running vehicle (pymavlink connection string); give it once per drone",
     )
     p.add_argument(
+        "--vehicle-timeout",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="how long to wait for each vehicle to be heard (default 15 s)",
+    )
+    p.add_argument(
         "--realtime", action="store_true", help="pace minutes by the wall clock (over --speedup)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -112,6 +119,8 @@ def _check(args: argparse.Namespace, horizon: int) -> None:
         raise CliError(f"--speedup must be in (0, 1000], got {args.speedup}")
     if args.vehicle and len(args.vehicle) != 2:
         raise CliError(f"--vehicle must be given once per drone (2), got {len(args.vehicle)}")
+    if not 0 < args.vehicle_timeout <= 600:
+        raise CliError(f"--vehicle-timeout must be in (0, 600] seconds, got {args.vehicle_timeout}")
     if args.vehicle and args.no_mavlink:
         raise CliError("--vehicle and --no-mavlink exclude each other")
     for url in args.vehicle:
@@ -187,7 +196,9 @@ def _options(args: argparse.Namespace):
     return LoopOptions(
         mavlink=not args.no_mavlink,
         vehicles=tuple(args.vehicle),
-        config=LoopConfig(speedup=_speedup(args), realtime=args.realtime),
+        config=LoopConfig(
+            speedup=_speedup(args), realtime=args.realtime, discover_s=args.vehicle_timeout
+        ),
         publisher=PublisherOptions(
             enabled=not args.no_zenoh,
             incident=args.incident,

@@ -14,14 +14,16 @@ from sim.episode import run_episode
 class Log:
     def __init__(self):
         self.calls = []
+        self.rules = {}
 
 
 class FakeSurveillance:
     def __init__(self, log):
         self.log = log
 
-    def plan(self, belief, drones, model, t, aoas=(), aoa_t=None):
+    def plan(self, belief, drones, model, t, aoas=(), aoa_t=None, **rules):
         self.log.calls.append(("survey", t, tuple(aoas), aoa_t))
+        self.log.rules[t] = rules
         return 48, {"surveillance_action": "hover,hover"}  # hover, hover
 
 
@@ -63,6 +65,18 @@ def test_suppression_is_planned_the_lead_before_a_drop_and_surveillance_knows_it
     surveys = [c[1] for c in log.calls if c[0] == "survey"]
     assert surveys == list(range(case1.timeline.drones_on_station_min, 26))
     assert result.summary["drops"] == 3
+
+
+def test_an_advised_drop_is_a_hard_keepout_until_it_falls_and_a_stand_in_is_not(case1):
+    log = Log()
+    ctl = HierarchicalPlanner(FakeSurveillance(log), FakeSuppression(log))
+    run_episode(case1, 0, ctl, minutes=21)
+    aoa = [axis_of_advance(Drop(50, 50, 1), case1)]
+    assert log.rules[13] == {"keepouts": aoa, "keepout_t": 15}  # advised this minute
+    assert log.rules[14] == {"keepouts": aoa, "keepout_t": 15}  # pending
+    assert log.rules[15] == {}  # the drop falls: the drones are placed for minute 16
+    assert log.rules[17] == {}  # the last drop only stands in for the next: a penalty
+    assert log.rules[12] == {}
 
 
 def test_dispatch_brings_two_drops_per_drop_minute_after_the_delay(case1):

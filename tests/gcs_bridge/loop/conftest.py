@@ -1,0 +1,54 @@
+"""Short runs of the loop shared by the loopback tests (real UDP, real vehicle processes)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_bridge.cli import main
+from gcs_bridge.loop.vehicles import free_udp_port
+
+#: one short run: the drones on station at 5, a drop at 15 advised at 13
+RUN = ["--case", "1", "--spread", "moderate", "--seed", "2", "--minutes", "17",
+       "--iterations", "20", "--no-zenoh", "--no-progress"]  # fmt: skip
+SPEEDUP = "20"
+METRICS = ("resources_destroyed", "burning_cells", "burned_cells", "ring_radius_m", "status",
+           "drops", "belief_accuracy", "belief_accuracy_burning", "minutes")  # fmt: skip
+
+
+def summary(out: Path) -> dict:
+    return json.loads((out / "summary.json").read_text())
+
+
+def maps(out: Path) -> dict[str, np.ndarray]:
+    with np.load(out / "maps.npz") as m:
+        return {k: m[k] for k in m.files}
+
+
+@pytest.fixture(scope="session")
+def direct(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("direct")
+    assert main(["run", *RUN, "--no-mavlink", "--out", str(out)]) == 0
+    return out
+
+
+def listening_vehicle(sysid: int, log: Path, *extra: str) -> tuple[subprocess.Popen, str]:
+    """A ``wildfire-gcs vehicle`` listening on a free loopback port; the URL to reach it."""
+    port = free_udp_port()
+    cmd = [sys.executable, "-m", "gcs_bridge", "vehicle", "--sysid", str(sysid),
+           "--mavlink", f"udpin:127.0.0.1:{port}", "--speedup", SPEEDUP, *extra]  # fmt: skip
+    with log.open("wb") as f:
+        proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT)
+    return proc, f"udpout:127.0.0.1:{port}"
+
+
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.wait(10)

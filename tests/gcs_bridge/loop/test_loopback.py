@@ -1,0 +1,185 @@
+"""`wildfire-gcs run` with the drones as MAVLink vehicles: real UDP on loopback, real
+`wildfire-gcs vehicle` processes, compared with the same run moved in-process."""
+
+from __future__ import annotations
+
+import csv
+import time
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+from gcs_bridge.loop import LoopConfig, LoopOptions, run_loop
+from gcs_bridge.loop.frame import AirspaceMap
+from mission import FencePlan, MissionType
+from planners import make_controller
+from sim.drops import Drop, axis_of_advance
+from sim.scenario import load_case
+from tests.gcs_bridge.loop.conftest import METRICS, RUN, SPEEDUP, maps, summary
+
+pytestmark = pytest.mark.slow
+
+SCENARIO = load_case(1, "moderate")
+FENCE_MINUTES = (11, 12, 13, 14, 15, 16)  # around the drop at 15 (advised at 13)
+
+
+def _drop_of(label: str) -> Drop:
+    """``point@45,53`` -> the drop (the label of :meth:`sim.drops.Drop.label`)."""
+    name, _, cell = label.partition("@")
+    row, col = (int(v) for v in cell.split(","))
+    kind = [d.name for d in SCENARIO.suppression.drops].index(name)
+    return Drop(row, col, kind)
+
+
+class FenceLog:
+    """A minute hook: downloads the fence of both vehicles at ``FENCE_MINUTES``."""
+
+    def __init__(self) -> None:
+        self.fences: dict[int, dict[int, FencePlan]] = {}
+
+    def __call__(self, record, fleet) -> None:
+        if record.t not in FENCE_MINUTES:
+            return
+        got = {}
+        for drone in fleet.drones:
+            down = fleet.station.download(drone.sysid, MissionType.FENCE)
+            assert down.ok, down.describe()
+            got[drone.sysid] = FencePlan.from_items(down.items)
+        self.fences[record.t] = got
+
+
+@pytest.fixture(scope="module")
+def spawned(tmp_path_factory):
+    """The run of conftest.RUN with two spawned vehicles, its fences minute by minute."""
+    out = tmp_path_factory.mktemp("spawned")
+    fences = FenceLog()
+    controller = make_controller(SCENARIO, 2, iterations=20)
+    options = LoopOptions(config=LoopConfig(speedup=float(SPEEDUP)), progress=False)
+    result, _ = run_loop(
+        SCENARIO, 2, controller, out=out, settings={}, options=options, minutes=17,
+        hooks=[fences],
+    )  # fmt: skip
+    return out, result, fences
+
+
+def test_a_loopback_run_gives_the_direct_runs_metrics_and_belief_maps(spawned, direct):
+    out, _, _ = spawned
+    a, b = summary(direct), summary(out)
+    assert {k: a[k] for k in METRICS} == {k: b[k] for k in METRICS}
+    ma, mb = maps(direct), maps(out)
+    for name in ("belief", "uncertainty", "fire", "drones"):
+        assert np.array_equal(ma[name], mb[name]), name
+
+
+def test_keepout_fences_are_on_both_vehicles_exactly_around_each_drop(spawned):
+    out, _, fences = spawned
+    where = AirspaceMap(SCENARIO)
+    with (out / "timeline.csv").open() as f:
+        rows = {int(r["t_min"]): r for r in csv.DictReader(f)}
+    assert rows[15]["drops"], "the run has a drop at minute 15"
+    for t in FENCE_MINUTES:
+        # the fence seen at minute t is the one put up after minute t - 1's decision
+        advised = [_drop_of(d) for d in rows[t - 1]["planned_drops"].split(";") if d]
+        expected = where.fence([axis_of_advance(d, SCENARIO) for d in advised])
+        assert set(fences.fences[t]) == {1, 2}
+        for plan in fences.fences[t].values():
+            assert plan == expected, t
+    assert [t for t in FENCE_MINUTES if len(fences.fences[t][1].polygons) > 1] == [14, 15]
+    assert all(p.inclusion for p in fences.fences[16][1].polygons)  # removed after the drop
+
+
+def test_tracks_hold_every_fix_and_the_tlogs_read_back_with_pymavlink(spawned):
+    out, _, _ = spawned
+    with (out / "tracks.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == ["t_min", "sysid", "lat", "lon", "alt_m", "row", "col", "level"]
+    for sysid in ("1", "2"):
+        mine = [r for r in rows if r["sysid"] == sysid]
+        minutes = [float(r["t_min"]) for r in mine]
+        assert minutes == sorted(minutes) and minutes[-1] > 16
+        assert len(mine) > 17 * 5  # many fixes a minute, not one
+    for sysid in (1, 2):
+        tlog = str(out / f"vehicle-{sysid}.tlog")
+        log = mavutil.mavlink_connection(tlog, dialect="ardupilotmega")
+        kinds, sources = set(), set()
+        while (msg := log.recv_match()) is not None:
+            kinds.add(msg.get_type())
+            sources.add(msg.get_srcSystem())
+        log.close()
+        assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "MISSION_ACK"} <= kinds
+        assert sources == {sysid, 255}  # the vehicle and the ground station, nothing else
+
+
+def test_positions_come_from_telemetry_and_match_the_planned_cells(spawned):
+    out, _, _ = spawned
+    with (out / "timeline.csv").open() as f:
+        timeline = {int(r["t_min"]): r["drones"] for r in csv.DictReader(f)}
+    with (out / "tracks.csv").open() as f:
+        fixes = [r for r in csv.DictReader(f) if float(r["t_min"]) >= 5]
+    for t in range(6, 17):  # each minute's cells are where the last fix before it was
+        before = [r for r in fixes if t - 1 < float(r["t_min"]) <= t]
+        for k, cell in enumerate(timeline[t].split(";"), start=1):
+            last = [r for r in before if r["sysid"] == str(k)][-1]
+            point = np.array([float(last[c]) for c in ("row", "col", "level")])
+            assert np.linalg.norm(point - np.array(cell.split(","), float)) * 20 <= 2.5
+
+
+def test_the_summary_has_the_safety_figures_and_the_mavlink_counters(spawned):
+    out, _, _ = spawned
+    s = summary(out)
+    assert s["keepout_incursions"] == 0
+    assert s["min_drone_separation_m"] > SCENARIO.airspace.separation_m
+    mav = s["mavlink"]
+    assert mav["missions_uploaded"] >= 2 + 10 and mav["fences_uploaded"] == 2 * 3
+    assert mav["vehicles_lost"] == [] and mav["upload_failures"] == 0
+    assert [v["sysid"] for v in mav["vehicles"]] == [1, 2]
+
+
+def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path, direct):
+    from gcs_bridge.cli import main
+    from tests.gcs_bridge.loop.conftest import listening_vehicle, stop
+
+    where = AirspaceMap(SCENARIO)
+    procs, urls = [], []
+    for sysid, cell in zip((7, 9), SCENARIO.airspace.drone_start, strict=True):
+        home = ",".join(f"{v:.9f}" for v in where.home_below(cell))
+        proc, url = listening_vehicle(sysid, tmp_path / f"v{sysid}.log", "--home", home)
+        procs.append(proc)
+        urls += ["--vehicle", url]
+    try:
+        out = tmp_path / "run"
+        code = main(["run", *RUN, *urls, "--speedup", SPEEDUP, "--out", str(out)])
+    finally:
+        stop(procs)
+    assert code == 0
+    a, b = summary(direct), summary(out)
+    assert {k: a[k] for k in METRICS} == {k: b[k] for k in METRICS}
+    assert np.array_equal(maps(direct)["belief"], maps(out)["belief"])
+    assert {p.name for p in out.glob("*.tlog")} == {"vehicle-7.tlog", "vehicle-9.tlog"}
+    assert [v["sysid"] for v in b["mavlink"]["vehicles"]] == [7, 9]
+
+
+def test_a_killed_vehicle_is_noticed_within_3_s_and_the_other_drone_carries_on(tmp_path):
+    killed: dict[str, float] = {}
+
+    def kill_at_8(record, fleet):
+        if record.t == 8:
+            fleet.vehicles.processes[1].kill()
+            killed["at"] = time.monotonic() - fleet.started
+
+    controller = make_controller(SCENARIO, 2, iterations=20)
+    options = LoopOptions(config=LoopConfig(speedup=float(SPEEDUP)), progress=False)
+    out = tmp_path / "run"
+    result, _ = run_loop(
+        SCENARIO, 2, controller, out=out, settings={}, options=options, minutes=14,
+        hooks=[kill_at_8],
+    )  # fmt: skip
+    s = summary(out)
+    assert s["status"] != "interrupted" and s["minutes"] == 14
+    (lost,) = s["mavlink"]["vehicles_lost"]
+    assert lost["sysid"] == 2 and lost["t_min"] in (8, 9)
+    assert lost["noticed_s"] - killed["at"] < 3.0
+    cells = [r["drones"].split(";") for r in result.timeline if r["t_min"] >= 10]
+    assert len({c[1] for c in cells}) == 1  # the lost drone is held where it was last seen
+    assert len({c[0] for c in cells}) > 1  # the other goes on surveying
