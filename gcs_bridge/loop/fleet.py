@@ -187,12 +187,19 @@ class MavlinkFleet:
         self._minute_started = self.started
         self.min_sep = float("inf")
         self.incursions = 0
+        self._heard: dict[int, int] = {}  # link index -> the system id first heard on it
 
     # -- the ground station's input ----------------------------------------------------------
     def _drone(self, sysid: int) -> Drone | None:
         return next((d for d in self.drones if d.sysid == sysid), None)
 
     def _on_message(self, index: int, msg: Message) -> None:
+        if (
+            msg.get_type() == "HEARTBEAT"
+            and msg.type != mavlink.MAV_TYPE_GCS
+            and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
+        ):
+            self._heard.setdefault(index, msg.get_srcSystem())
         drone = self._drone(msg.get_srcSystem())
         if drone is None:
             return
@@ -294,13 +301,9 @@ class MavlinkFleet:
 
     def _discover(self) -> None:
         links = self.vehicles.links
-        found: dict[int, int] = {}  # link index -> sysid
+        found = self._heard
         end = self.clock() + self.config.discover_s
         while len(found) < len(links):
-            for info in self.station.telemetry.vehicles():
-                index = self.link.route.get(info.system_id)
-                if index is not None and index not in found:
-                    found[index] = info.system_id
             if self.clock() > end:
                 missing = [self.vehicles.urls[i] for i in range(len(links)) if i not in found]
                 raise VehicleError(
@@ -310,14 +313,15 @@ class MavlinkFleet:
         for index in range(len(links)):
             sysid = found[index]
             url = self.vehicles.urls[index]
+            if sysid in [found[i] for i in range(index)]:
+                raise VehicleError(f"{url}: system id {sysid} is already taken by another vehicle")
+            self.vehicles.name_tlog(index, sysid)
             info = self.station.telemetry.vehicle(sysid)
             assert info is not None
             if info.vehicle_type not in MULTIROTORS:
                 raise VehicleError(
                     f"{url}: system {sysid} is MAV_TYPE {info.vehicle_type}, not a multirotor"
                 )
-            if self._drone(sysid) is not None:
-                raise VehicleError(f"{url}: system id {sysid} is already taken by another vehicle")
             flavour = "px4" if info.autopilot == mavlink.MAV_AUTOPILOT_PX4 else "ardupilot"
             self.drones.append(Drone(index, sysid, url, flavour, last_heard=self.clock()))
         for drone in self.drones:
@@ -333,7 +337,6 @@ class MavlinkFleet:
             pos = self.station.telemetry.position(drone.sysid)
             assert pos is not None
             drone.home = (fix.lat, fix.lon, pos.alt_m - pos.relative_alt_m)
-            self.vehicles.name_tlog(drone.index, drone.sysid)
             self._stream_positions(drone)
 
     def _stream_positions(self, drone: Drone) -> None:

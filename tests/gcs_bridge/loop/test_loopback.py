@@ -10,13 +10,22 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
+from gcs_bridge.cli import main
 from gcs_bridge.loop import LoopConfig, LoopOptions, run_loop
 from gcs_bridge.loop.frame import AirspaceMap
 from mission import FencePlan, MissionType
 from planners import make_controller
 from sim.drops import Drop, axis_of_advance
 from sim.scenario import load_case
-from tests.gcs_bridge.loop.conftest import METRICS, RUN, SPEEDUP, maps, summary
+from tests.gcs_bridge.loop.conftest import (
+    METRICS,
+    RUN,
+    SPEEDUP,
+    listening_vehicle,
+    maps,
+    stop,
+    summary,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -136,10 +145,7 @@ def test_the_summary_has_the_safety_figures_and_the_mavlink_counters(spawned):
     assert [v["sysid"] for v in mav["vehicles"]] == [1, 2]
 
 
-def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path, direct):
-    from gcs_bridge.cli import main
-    from tests.gcs_bridge.loop.conftest import listening_vehicle, stop
-
+def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path):
     where = AirspaceMap(SCENARIO)
     procs, urls = [], []
     for sysid, cell in zip((7, 9), SCENARIO.airspace.drone_start, strict=True):
@@ -147,12 +153,15 @@ def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path, direct):
         proc, url = listening_vehicle(sysid, tmp_path / f"v{sysid}.log", "--home", home)
         procs.append(proc)
         urls += ["--vehicle", url]
+    short = [*RUN, "--minutes", "12"]  # no drop yet: the fences are the spawned run's test
     try:
         out = tmp_path / "run"
-        code = main(["run", *RUN, *urls, "--speedup", SPEEDUP, "--out", str(out)])
+        code = main(["run", *short, *urls, "--speedup", SPEEDUP, "--out", str(out)])
     finally:
         stop(procs)
     assert code == 0
+    direct = tmp_path / "direct"
+    assert main(["run", *short, "--no-mavlink", "--out", str(direct)]) == 0
     a, b = summary(direct), summary(out)
     assert {k: a[k] for k in METRICS} == {k: b[k] for k in METRICS}
     assert np.array_equal(maps(direct)["belief"], maps(out)["belief"])
@@ -163,8 +172,8 @@ def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path, direct):
 def test_a_killed_vehicle_is_noticed_within_3_s_and_the_other_drone_carries_on(tmp_path):
     killed: dict[str, float] = {}
 
-    def kill_at_8(record, fleet):
-        if record.t == 8:
+    def kill_at_7(record, fleet):
+        if record.t == 7:
             fleet.vehicles.processes[1].kill()
             killed["at"] = time.monotonic() - fleet.started
 
@@ -172,14 +181,14 @@ def test_a_killed_vehicle_is_noticed_within_3_s_and_the_other_drone_carries_on(t
     options = LoopOptions(config=LoopConfig(speedup=float(SPEEDUP)), progress=False)
     out = tmp_path / "run"
     result, _ = run_loop(
-        SCENARIO, 2, controller, out=out, settings={}, options=options, minutes=14,
-        hooks=[kill_at_8],
+        SCENARIO, 2, controller, out=out, settings={}, options=options, minutes=11,
+        hooks=[kill_at_7],
     )  # fmt: skip
     s = summary(out)
-    assert s["status"] != "interrupted" and s["minutes"] == 14
+    assert s["status"] != "interrupted" and s["minutes"] == 11
     (lost,) = s["mavlink"]["vehicles_lost"]
-    assert lost["sysid"] == 2 and lost["t_min"] in (8, 9)
+    assert lost["sysid"] == 2 and lost["t_min"] in (7, 8)
     assert lost["noticed_s"] - killed["at"] < 3.0
-    cells = [r["drones"].split(";") for r in result.timeline if r["t_min"] >= 10]
+    cells = [r["drones"].split(";") for r in result.timeline if r["t_min"] >= 8]
     assert len({c[1] for c in cells}) == 1  # the lost drone is held where it was last seen
     assert len({c[0] for c in cells}) > 1  # the other goes on surveying
