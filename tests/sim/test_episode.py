@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
+from sim.airspace import valid_joint_actions
 from sim.drops import Drop
-from sim.episode import Decision, run_episode
+from sim.episode import Decision, FleetFix, InProcessFleet, run_episode
 from sim.scenario import load_case, scenario_from_dict
 
 
@@ -128,3 +129,100 @@ def test_the_same_seed_gives_the_same_episode_bit_for_bit_in_another_process():
     ).stdout.strip()
     assert here == there
     assert _fingerprint(2, "rapid", 8) != here
+
+
+class Wander:
+    """Moves by a fixed rule of the minute and the cells; a line drop advised before each drop."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.kind = scenario.suppression.drop_index("line_ew")
+
+    def decide(self, view):
+        moves = None
+        if view.drones:
+            valid = valid_joint_actions(*view.drones, self.scenario.airspace)
+            moves = valid[(view.t * 7) % len(valid)]
+        drops = (Drop(8, 50, self.kind),) if view.suppression_due else None
+        return Decision(moves=moves, drops=drops)
+
+
+def _wander_digest(fleet_factory=None):
+    sc = scenario_from_dict(
+        {"airspace": {"drone_start": [[4, 4, 1], [5, 6, 2]]}, "fire": {"spread": "rapid"}},
+        "<golden>",
+    )
+    h = hashlib.sha256()
+
+    def digest(r):
+        for a in (r.belief.burning, r.belief.uncertainty, r.truth.burning, r.truth.fuel):
+            h.update(np.ascontiguousarray(a).tobytes())
+
+    fleet = None if fleet_factory is None else fleet_factory(sc)
+    result = run_episode(sc, 5, Wander(sc), minutes=40, on_minute=digest, fleet=fleet)
+    return h.hexdigest()[:16], result.summary
+
+
+def test_the_in_process_fleet_gives_the_episode_of_before_the_fleet_seam_bit_for_bit():
+    # recorded with the code of commit 0ac5504, before sim.episode had a Fleet
+    digest, s = _wander_digest()
+    assert digest == "b5a5b8e849940c1a"
+    assert (s["resources_destroyed"], s["keepout_incursions"], s["drops"]) == (236.0, 5, 5)
+    assert s["min_drone_separation_m"] == pytest.approx(44.721359549995796)
+    assert s["belief_accuracy_burning"] == pytest.approx(0.748834472680666, abs=0, rel=1e-15)
+    assert _wander_digest(InProcessFleet)[0] == digest  # given explicitly: the same
+
+
+class Drifting(InProcessFleet):
+    """A fleet whose drone 2 never goes where it is told: it stays at its start cell."""
+
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.calls = []
+
+    def arrive(self, t):
+        self.calls.append(("arrive", t))
+        fix = super().arrive(t)
+        if fix is None:
+            return None
+        stay = self.scenario.airspace.drone_start[1]
+        self.cells = (self.cells[0], stay)
+        paths = (fix.paths[0], (stay, stay))
+        return FleetFix(self.cells, paths)
+
+    def account(self, t, flown):
+        self.calls.append(("account", t))
+
+    def fly(self, t, moves, keepouts):
+        self.calls.append(("fly", t, keepouts))
+        super().fly(t, moves, keepouts)
+
+
+def test_the_fleet_says_where_the_drones_are_and_gets_the_moves_and_keepouts(case1):
+    ctl = Scripted(case1, moves=lambda view: (2 if view.t < 9 else 6) * 7 + 3)  # east, west
+    fleet = Drifting(case1)
+    records = []
+    run_episode(case1, 0, ctl, minutes=17, fleet=fleet, on_minute=records.append)
+    assert fleet.calls[:3] == [("arrive", 0), ("account", 0), ("fly", 0, ())]
+    assert [v.drones[1] for v in ctl.views[5:]] == [case1.airspace.drone_start[1]] * 12
+    assert [r.drones[0][1] for r in records[5:10]] == [0, 1, 2, 3, 4]
+    keepouts = {c[1]: c[2] for c in fleet.calls if c[0] == "fly"}
+    # Scripted advises its drops the minute before they fall: their keep-outs stand until then
+    assert keepouts[13] == () and len(keepouts[14]) == 2 and keepouts[15] == ()
+
+
+def test_a_lost_drone_takes_no_pictures_and_the_view_says_so(case1):
+    class Lost(InProcessFleet):
+        def arrive(self, t):
+            fix = super().arrive(t)
+            return None if fix is None else FleetFix(fix.cells, fix.paths, (False, True))
+
+    lost, whole = [], []
+    ctl = Scripted(case1)
+    run_episode(case1, 0, ctl, minutes=8, fleet=Lost(case1), on_minute=lost.append)
+    run_episode(case1, 0, Scripted(case1), minutes=8, on_minute=whole.append)
+    assert ctl.views[6].lost == (False, True) and ctl.views[4].lost == (False, False)
+    # drone 2 starts at the north-east corner, drone 1 at the north-west: only the lost
+    # drone's corner stays unobserved
+    ne = (slice(0, 10), slice(90, 100))
+    assert (whole[7].belief.uncertainty[ne] < lost[7].belief.uncertainty[ne]).all()

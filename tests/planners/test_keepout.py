@@ -1,0 +1,175 @@
+"""The keep-out as a hard rule for the surveillance planner, and held drones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planners import make_controller
+from planners.keepout import ESCAPE_SLOPE, HOVER, MoveRules
+from planners.surveillance import SurveillanceConfig, SurveillanceModel, SurveillancePlanner
+from sim.airspace import (
+    distance_to_aoa_m,
+    inside,
+    move,
+    path_distance_to_aoa_m,
+    split_joint,
+    valid_joint_actions,
+)
+from sim.belief import initial_belief
+from sim.drops import axis_of_advance
+from sim.episode import InProcessFleet, run_episode
+from sim.rng import generator
+from sim.scenario import load_case
+from sim.world import World
+
+BAND = 35.0  # D_m 30 m + the default 5 m margin
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_case(1, "moderate")
+
+
+def rules(scenario, aoas, until=2, held=(False, False)):
+    return MoveRules(scenario, tuple(aoas), until, BAND, held)
+
+
+cells = st.tuples(st.integers(0, 9), st.integers(0, 9), st.integers(0, 6))
+points = st.tuples(st.floats(-0.5, 99.5), st.floats(-0.5, 99.5))
+
+
+@settings(max_examples=150, deadline=None)
+@given(p=cells, a=points, b=points)
+def test_a_drone_outside_is_never_moved_into_or_across_the_keepout(scenario, p, a, b):
+    aoa = (a, b)
+    r = rules(scenario, [aoa])
+    if distance_to_aoa_m(p, aoa, scenario) < BAND:
+        return
+    for m in r.moves(p, 0, depth=0):
+        q = move(p, m)
+        assert inside(q, scenario.airspace)
+        assert path_distance_to_aoa_m(p, q, aoa, scenario) >= BAND
+
+
+@settings(max_examples=150, deadline=None)
+@given(p=cells, a=points, b=points)
+def test_a_drone_inside_may_only_fly_straight_out_or_hold(scenario, p, a, b):
+    aoa = (a, b)
+    here = distance_to_aoa_m(p, aoa, scenario)
+    if here >= BAND:
+        return
+    allowed = rules(scenario, [aoa]).moves(p, 0, depth=0)
+    assert allowed  # never trapped: at worst it holds
+    leaving = [m for m in allowed if move(p, m)[:2] != p[:2]]
+    for m in leaving:  # farther all along, so the vehicle's fence lets it go
+        q = move(p, m)
+        ends = [np.array([(v[0] + 0.5) * 10 - 0.5, (v[1] + 0.5) * 10 - 0.5]) for v in (p, q)]
+        for s in np.linspace(0, 1, 11)[1:]:
+            x = tuple(ends[0] + s * (ends[1] - ends[0]))
+            x3 = ((x[0] + 0.5) / 10 - 0.5, (x[1] + 0.5) / 10 - 0.5, 0)
+            assert distance_to_aoa_m(x3, aoa, scenario) >= here + ESCAPE_SLOPE * 20 * s - 1e-6
+    if not leaving:
+        assert all(move(p, m)[:2] == p[:2] for m in allowed)
+
+
+def test_a_drone_on_an_east_west_axis_gets_out_in_the_two_minutes_of_the_advisory(scenario):
+    aoa = ((54.5, -0.5), (54.5, 99.5))  # along airspace row 5's centres
+    r = rules(scenario, [aoa])
+    first = r.moves((5, 4, 3), 0, depth=0)
+    assert first == {0, 1}  # north or south, nothing else
+    out = move(move((5, 4, 3), 0), 0)
+    assert distance_to_aoa_m(out, aoa, scenario) == pytest.approx(40.0)
+
+
+def test_keepouts_bind_only_the_moves_arriving_by_the_drop_minute(scenario):
+    aoa = ((54.5, -0.5), (54.5, 99.5))
+    r = rules(scenario, [aoa], until=1)
+    assert len(r.moves((5, 4, 3), 0, depth=0)) == 2 and len(r.moves((5, 4, 3), 0, depth=1)) == 7
+    assert r.joint_actions((5, 4, 3), (0, 0, 0), 1) == valid_joint_actions(
+        (5, 4, 3), (0, 0, 0), scenario.airspace
+    )
+
+
+def test_a_held_drone_only_hovers_and_its_pictures_are_not_counted(scenario):
+    r = rules(scenario, [], until=0, held=(False, True))
+    acts = r.joint_actions((5, 4, 3), (2, 2, 3), depth=0)
+    assert {split_joint(a)[1] for a in acts} == {HOVER}
+    assert len(acts) == 7
+    values = np.ones((3, *scenario.shape))
+    cfg = SurveillanceConfig(tau4=0.0)
+    alone = SurveillanceModel(scenario, cfg, values, rules=r)
+    both = SurveillanceModel(scenario, cfg, values)
+    root = alone.root(((5, 4, 3), (2, 2, 3)))
+    _, r_alone = alone.step(root, acts[0], np.random.default_rng(0))
+    _, r_both = both.step(root, acts[0], np.random.default_rng(0))
+    one = SurveillanceModel(scenario, cfg, values).pictures((5, 4, 3), move((5, 4, 3), 0))
+    assert r_alone < r_both and r_alone > 0 and len(one)
+
+
+def test_without_a_keepout_or_a_held_drone_the_planner_is_unchanged(scenario):
+    world = World.create(scenario, 0)
+    belief = initial_belief(scenario, world.fuel)
+    decisions = []
+    for kwargs in ({}, {"keepouts": [], "keepout_t": None, "held": (False, False)}):
+        planner = SurveillancePlanner(
+            scenario, SurveillanceConfig(), generator(scenario.key, 0, "surveillance")
+        )
+        assert planner.rules_for(6, kwargs.get("keepouts", ()), None, (False, False)) is None
+        action, info = planner.plan(belief, ((0, 0, 3), (0, 9, 3)), world.model.frozen(6), 6,
+                                    **kwargs)  # fmt: skip
+        decisions.append((action, info["surveillance_iterations"], info["surveillance_depth"]))
+    assert decisions[0] == decisions[1]
+
+
+class Watch(InProcessFleet):
+    """The in-process fleet, checking every move made while a keep-out stands."""
+
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.checked = 0
+
+    def fly(self, t, moves, keepouts):
+        before = self.cells
+        super().fly(t, moves, keepouts)
+        if not keepouts or before is None:
+            return
+        for p, q in zip(before, self.cells, strict=True):
+            d = min(distance_to_aoa_m(p, a, self.scenario) for a in keepouts)
+            if d >= BAND:
+                assert all(path_distance_to_aoa_m(p, q, a, self.scenario) >= BAND
+                           for a in keepouts)  # fmt: skip
+            else:
+                assert q[:2] == p[:2] or min(
+                    distance_to_aoa_m(q, a, self.scenario) for a in keepouts
+                ) > d
+            self.checked += 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_in_process_runs_at_rapid_spread_keep_out_of_every_keepout_they_can(seed):
+    """No drone is moved into or across an advised keep-out; an incursion remains only
+    where the advisory finds a drone so close to a diagonal axis that two moves of 20 m
+    cannot take it D_m away (two cardinal moves gain at most 2 x 20 / sqrt 2 = 28.3 m)."""
+    sc = load_case(2, "rapid")
+    ctl = make_controller(sc, seed, iterations=30, time_limit_s=0)
+    fleet = Watch(sc)
+    records = []
+    result = run_episode(sc, seed, ctl, minutes=60, fleet=fleet, on_minute=records.append)
+    assert fleet.checked > 20
+    lead = sc.timeline.advisory_lead_min
+    unavoidable = 0
+    by_t = {r.t: r for r in records}
+    for r in records:
+        for drop in r.drops:
+            aoa = axis_of_advance(drop, sc)
+            advised = by_t[r.t - lead].drones
+            (dr, dc) = np.subtract(aoa[1], aoa[0])
+            gain = 20 * max(abs(dr), abs(dc)) / float(np.hypot(dr, dc))  # per cardinal move
+            for p in advised:
+                if distance_to_aoa_m(p, aoa, sc) + lead * gain < sc.airspace.keepout_m:
+                    unavoidable += 1
+    assert result.summary["keepout_incursions"] <= unavoidable
