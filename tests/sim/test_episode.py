@@ -225,4 +225,4 @@ def test_a_lost_drone_takes_no_pictures_and_the_view_says_so(case1):
     # drone 2 starts at the north-east corner, drone 1 at the north-west: only the lost
     # drone's corner stays unobserved
     ne = (slice(0, 10), slice(90, 100))
-    assert (whole[7].belief.uncertainty[ne] < lost[7].belief.uncertainty[ne]).all()
+    assert whole[7].belief.uncertainty[ne].sum() < 0.5 * lost[7].belief.uncertainty[ne].sum()
