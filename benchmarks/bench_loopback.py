@@ -1,0 +1,110 @@
+"""The whole loop against the same run with the drones in-process.
+
+``episode_loopback``: wall seconds of the default ``wildfire-gcs run`` (Case 1 moderate,
+uncertainty surveillance, LDM, the paper's budgets, seed 0, up to 120 minutes) with two
+spawned vehicles on UDP loopback at the default speed-up, against the same run with
+``--no-mavlink`` measured in the same process (the reference); the goal is at most 1.5
+times the direct run. The extras say where the difference goes: the time spent waiting for
+the drones to reach their cells, in verified mission and fence uploads, in taking off, and
+deciding while the ground station pumps, and the MAVLink counters. ``--quick``: 30 minutes.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from benchmarks._common import Result
+from gcs_bridge.cli.run import DEFAULT_SPEEDUP
+from gcs_bridge.loop import LoopConfig, LoopOptions, MavlinkFleet, run_loop
+from planners import make_controller
+from sim.scenario import load_case
+
+#: the fleet's steps that take wall time, and what they are called in the results
+PARTS = {
+    "start": "take_off_s",
+    "_lockstep": "waiting_for_the_drones_s",
+    "_upload_mission": "mission_uploads_s",
+    "_upload_fence": "fence_uploads_s",
+    "while_pumping": "deciding_s",
+}
+
+
+def _timed(spent: Counter[str]) -> Callable[[], None]:
+    """Wrap the fleet's steps to add their wall time to ``spent``; returns the undo."""
+    saved = {name: getattr(MavlinkFleet, name) for name in PARTS}
+
+    def wrap(name: str, f: Callable[..., Any]) -> Callable[..., Any]:
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[PARTS[name]] += time.perf_counter() - start
+
+        return timed
+
+    for name, f in saved.items():
+        setattr(MavlinkFleet, name, wrap(name, f))
+    return lambda: [setattr(MavlinkFleet, n, f) for n, f in saved.items()]  # type: ignore[func-returns-value]
+
+
+def _one(mavlink: bool, minutes: int, spent: Counter[str]) -> tuple[float, dict[str, Any]]:
+    scenario = load_case(1, "moderate")
+    controller = make_controller(scenario, 0)
+    options = LoopOptions(
+        mavlink=mavlink, config=LoopConfig(speedup=DEFAULT_SPEEDUP), progress=False
+    )
+    undo = _timed(spent) if mavlink else (lambda: None)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        try:
+            result, writer = run_loop(
+                scenario, 0, controller, out=Path(tmp), settings={}, options=options,
+                minutes=minutes,
+            )  # fmt: skip
+        finally:
+            undo()
+        wall = time.perf_counter() - start
+    return wall, {**result.summary, "mavlink": writer.extra.get("mavlink")}
+
+
+def run(quick: bool = False) -> list[Result]:
+    minutes = 30 if quick else 120
+    runs = 1 if quick else 2
+    direct, loop, summaries = [], [], []
+    spent: Counter[str] = Counter()
+    for _ in range(runs):
+        wall, _ = _one(False, minutes, Counter())
+        direct.append(wall)
+        wall, summary = _one(True, minutes, spent)
+        loop.append(wall)
+        summaries.append(summary)
+    reference = statistics.median(direct)
+    last = summaries[-1]
+    mav = last["mavlink"] or {}
+    return [
+        Result(
+            "episode_loopback",
+            "s",
+            loop,
+            goal=1.5 * reference,
+            reference=reference,
+            extra={
+                "direct_s": direct,
+                "minutes": last["minutes"],
+                "speedup": DEFAULT_SPEEDUP,
+                "per_run": {k: round(v / runs, 3) for k, v in spent.items()},
+                "missions_uploaded": mav.get("missions_uploaded"),
+                "fences_uploaded": mav.get("fences_uploaded"),
+                "lockstep_timeouts": mav.get("lockstep_timeouts"),
+                "keepout_incursions": last["keepout_incursions"],
+                "status": last["status"],
+            },
+        )
+    ]
