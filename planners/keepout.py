@@ -7,13 +7,13 @@ passes within it, is pruned as a move off the airspace is. The band is D_m
 (``airspace.keepout_m``) plus ``margin_m``, so that a drone flying the move as a MAVLink
 vehicle also stays clear of the fence polygon uploaded around the axis (whose arcs reach a
 little beyond D_m and which the vehicle will not approach closer than its fence margin). A
-drone already inside the band may only move straight out of it: horizontally, getting farther
-from the axis all along its path by at least ``ESCAPE_SLOPE`` (sin 15 deg) metres per metre,
-and not into another axis' band; if it cannot, it may hold or change level. The slope is
-what the vehicle's fence needs: the exclusion polygon (:func:`mission.aoa_exclusion`, six
-vertices per end) has its edges within 15 deg of the true buffer's, and a vehicle inside a
-fence is let move only where it does not get deeper. A drone that is *held* (its vehicle
-lost) may only hover.
+drone already inside the band may only move out of it: horizontally, getting farther from the
+nearest axis all along its path by at least ``ESCAPE_SLOPE`` (sin 15 deg) metres per metre; if
+it cannot, it may hold or change level. The slope is what the vehicle's fence needs: the
+exclusion polygon (:func:`mission.aoa_exclusion`, six vertices per end) has its edges within
+15 deg of the true buffer's, and a vehicle inside a fence is let move only where it gets no
+deeper into the fence it is deepest in. A drone that is *held* (its vehicle lost) may only
+hover.
 
 :class:`MoveRules` is consulted only when one of these applies, so without an active
 keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airspace`.
@@ -94,27 +94,22 @@ class MoveRules:
             return set(range(N_MOVES))
         sc = self.scenario
         everything = set(valid_moves(p, sc.airspace))
-        inside = [a for a in self.keepouts if distance_to_aoa_m(p, a, sc) < self.band_m]
-        others = [a for a in self.keepouts if a not in inside]
-
-        def clear(q: Position) -> bool:
-            return all(path_distance_to_aoa_m(p, q, a, sc) >= self.band_m for a in others)
-
-        if not inside:
-            return {m for m in everything if clear(move(p, m))}
-        out = set()
-        for m in everything:
-            q = move(p, m)
-            if q[:2] != p[:2] and clear(q) and all(self.leaves(p, q, a) for a in inside):
-                out.add(m)
+        if min(distance_to_aoa_m(p, a, sc) for a in self.keepouts) >= self.band_m:
+            return {m for m in everything if self.path_clearance(p, move(p, m)) >= self.band_m}
+        out = {m for m in everything if move(p, m)[:2] != p[:2] and self.leaves(p, move(p, m))}
         return out or {m for m in everything if move(p, m)[:2] == p[:2]}
 
-    def leaves(self, p: Position, q: Position, aoa: AOA) -> bool:
-        """Whether the straight path p -> q moves away from ``aoa`` all along, by at least
-        ``ESCAPE_SLOPE`` metres per metre flown."""
+    def path_clearance(self, p: Position, q: Position) -> float:
+        return min(path_distance_to_aoa_m(p, q, a, self.scenario) for a in self.keepouts)
+
+    def leaves(self, p: Position, q: Position) -> bool:
+        """Whether the straight path p -> q gets farther from the nearest axis all along, by
+        at least ``ESCAPE_SLOPE`` metres per metre flown."""
         sc = self.scenario
         a, b = np.array(centre_on_fire_grid(p, sc)), np.array(centre_on_fire_grid(q, sc))
         points = a + np.linspace(0.0, 1.0, _ESCAPE_SAMPLES + 1)[:, None] * (b - a)
-        d = np.array([segment_distance(tuple(x), *aoa) for x in points]) * sc.cell_m
-        step = float(np.linalg.norm(b - a)) * sc.cell_m / _ESCAPE_SAMPLES
-        return bool(np.all(np.diff(d) >= ESCAPE_SLOPE * step - 1e-9))
+        d = np.array(
+            [min(segment_distance(tuple(x), *axis) for axis in self.keepouts) for x in points]
+        )
+        step = float(np.linalg.norm(b - a)) / _ESCAPE_SAMPLES
+        return bool(np.all(np.diff(d) * sc.cell_m >= ESCAPE_SLOPE * step * sc.cell_m - 1e-9))
