@@ -21,8 +21,9 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet --no-deps mavproxy pyserial
 	touch $@ $(STAMP)
 
-# The main job. For now the fire world runs in-process (the MAVLink/Zenoh loopback comes later).
-RUN_ARGS ?= --no-mavlink --no-zenoh --case 1 --spread moderate --surveillance uncertainty --suppression ldm
+# The main job: the full loop, the drones as two spawned MAVLink vehicles on UDP loopback
+# (docs/loopback.md). RUN_ARGS="--no-mavlink" moves them in-process instead.
+RUN_ARGS ?= --case 1 --spread moderate --surveillance uncertainty --suppression ldm
 run: $(STAMP)
 	$(BIN)/wildfire-gcs run $(RUN_ARGS)
 

@@ -103,6 +103,10 @@ class PublisherOptions:
     config: Path | None = None
 
 
+#: whether :func:`open_publisher` publishes on Zenoh yet (the bus's publisher plugs in below)
+PUBLISHES = False
+
+
 def open_publisher(options: PublisherOptions, scenario: Scenario) -> Publisher:
     """The run's publisher. The Zenoh bus's episode publisher plugs in here (branch bus);
     until then every run gets the :class:`NullPublisher`."""

@@ -11,6 +11,7 @@ the aircraft (drones and helicopters) and any advisory for the publisher, the di
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +20,13 @@ from typing import Any
 from gcs_bridge.loop.fleet import LoopConfig, MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
-from gcs_bridge.loop.publisher import Publisher, PublisherOptions, advisory_for, open_publisher
+from gcs_bridge.loop.publisher import (
+    PUBLISHES,
+    Publisher,
+    PublisherOptions,
+    advisory_for,
+    open_publisher,
+)
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
 from gcs_bridge.progress import DroneStatus, minute_progress
@@ -204,6 +211,10 @@ def run_loop(
     where = AirspaceMap(scenario)
     fleet = start_fleet(scenario, out, options, interrupt) if options.mavlink else None
     publisher = open_publisher(options.publisher, scenario)
+    if options.publisher.enabled and not PUBLISHES:
+        print(
+            "note: Zenoh publishing is not part of run yet; nothing is published", file=sys.stderr
+        )
     writer = RunWriter(out, scenario, settings)
     horizon = minutes or scenario.timeline.minutes
     try:

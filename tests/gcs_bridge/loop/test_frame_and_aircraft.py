@@ -1,0 +1,71 @@
+"""The airspace on the Earth, the fence plans, the helicopters' positions, the advisory."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gcs_bridge.loop.frame import AirspaceMap
+from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
+from mission import LocalFrame, point_in_polygon, polygon_to_local
+from sim.drops import Drop, axis_of_advance
+from sim.scenario import load_case
+
+SCENARIO = load_case(1, "moderate")
+WHERE = AirspaceMap(SCENARIO)
+
+
+def test_cells_go_to_wgs84_and_back_with_their_levels_above_the_ground():
+    for cell in [(0, 0, 0), (4, 7, 3), (9, 9, 6)]:
+        lat, lon, agl = WHERE.geodetic(cell)
+        assert agl == SCENARIO.airspace.altitude_m(cell[2])
+        assert WHERE.point(lat, lon, agl) == pytest.approx(cell, abs=1e-7)  # 2 um
+        assert WHERE.nearest_cell(WHERE.point(lat, lon, agl)) == cell
+    # 20 m between neighbouring cell centres, as the planner's airspace has them
+    assert WHERE.metres(WHERE.point(*WHERE.geodetic((0, 0, 3))), (0, 1, 3)) == pytest.approx(20)
+
+
+def test_the_keepout_polygon_holds_every_point_within_d_m_of_the_axis():
+    aoa = axis_of_advance(Drop(45, 53, SCENARIO.suppression.drop_index("line_ne")), SCENARIO)
+    poly = WHERE.keepout(aoa)
+    frame = WHERE.incident.local
+    local = polygon_to_local(frame, poly.vertices)
+    rng = np.random.default_rng(0)
+    (r0, c0), (r1, c1) = aoa
+    for s, angle in zip(rng.random(200), rng.random(200) * 2 * math.pi, strict=True):
+        row, col = r0 + s * (r1 - r0), c0 + s * (c1 - c0)
+        east = (col + 0.5) * 2 + 29.9 * math.cos(angle)
+        north = -(row + 0.5) * 2 + 29.9 * math.sin(angle)
+        assert point_in_polygon(np.array([east, north]), local)
+    plan = WHERE.fence([aoa])
+    assert [p.inclusion for p in plan.polygons] == [True, False]
+    assert WHERE.fence().polygons == (WHERE.operating_area,)
+
+
+def test_the_operating_area_holds_the_homes_and_not_the_next_valley():
+    for cell in SCENARIO.airspace.drone_start:
+        assert WHERE.in_operating_area(*WHERE.home_below(cell)[:2])
+    lat, lon, _ = LocalFrame(*SCENARIO.origin).to_geodetic(500.0, -100.0, 0.0)
+    assert not WHERE.in_operating_area(float(lat), float(lon))
+
+
+def test_helicopters_are_on_their_axis_when_they_drop_and_shuttle_to_the_water_between():
+    model = HelicopterModel.from_data()
+    drop = Drop(45, 53, 0)
+    (at_drop,) = helicopter_aircraft(15, (drop,), 1, SCENARIO, WHERE, model)
+    lat, lon = WHERE.incident.fire_to_geodetic(45, 53)
+    assert (at_drop["lat"], at_drop["lon"]) == pytest.approx((float(lat), float(lon)))
+    assert at_drop["kind"] == "helicopter" and at_drop["extra"]["phase"] == "drop"
+    origin = WHERE.incident.fire_to_geodetic(*SCENARIO.fire_origin)
+    far = []
+    for t in range(16, 20):
+        (h,) = helicopter_aircraft(t, (), 1, SCENARIO, WHERE, model)
+        east, north, _ = WHERE.incident.local.to_local(h["lat"], h["lon"], WHERE.ground_m)
+        e0, n0, _ = WHERE.incident.local.to_local(*origin, WHERE.ground_m)
+        far.append(math.hypot(east - e0, north - n0))
+    assert max(far) <= model.water_distance_m + 1 and far[1] > far[0] and far[-1] < max(far)
+    assert helicopter_aircraft(10, (), 0, SCENARIO, WHERE, model) == []
+    two = helicopter_aircraft(35, (drop, Drop(50, 50, 1)), 2, SCENARIO, WHERE, model)
+    assert [h["id"] for h in two] == ["helo-1", "helo-2"]
