@@ -19,10 +19,12 @@ them where to go (:meth:`MavlinkFleet.fly`):
 
 Every fix is kept for ``tracks.csv`` and for the safety figures: the closest approach of
 the two drones (each fix against the other drone's latest) and every fix within D_m of an
-axis of advance while that axis is flown (from the departure toward the drop minute's cell
-until the fence comes down after the drop). A vehicle silent for ``link_loss_timeout_s``
-is lost: it is held where it was last seen and observes nothing, until (if ever) its
-heartbeat comes back.
+axis of advance while the helicopter flies it: in its drop minute, from the drones' arrival at
+their cells of that minute until the fence comes down after the drop. (Fixes within D_m of an
+advised axis at any time the fence stands, the drones clearing it, are counted apart.)
+
+A vehicle silent for ``link_loss_timeout_s`` is lost: it is held where it was last seen and
+observes nothing, until (if ever) its heartbeat comes back.
 
 The ground station is driven from this thread only; while a planner thinks (in a worker
 thread, :meth:`MavlinkFleet.while_pumping`) it keeps pumping, so heartbeats and telemetry
@@ -180,7 +182,8 @@ class MavlinkFleet:
         self.started = clock()
         self._interval_start = self.started
         self._interval: list[tuple[int, Fix]] = []  # (sysid, fix) since the last arrive
-        self._since_fly: list[Fix] = []  # fixes since the last fly: the flight and the hold
+        self._since_arrive: list[Fix] = []  # fixes since the minute began: the hold
+        self.fixes_in_fence = 0  # fixes within D_m of an advised axis while its fence stands
         self._tracks: list[tuple[float, int, Fix]] = []  # closed: (t_min, sysid, fix)
         self._flown: tuple[AOA, ...] = ()
         self._flight_started = self.started
@@ -225,7 +228,12 @@ class MavlinkFleet:
         if not drone.live:
             return
         self._interval.append((drone.sysid, fix))
-        self._since_fly.append(fix)
+        self._since_arrive.append(fix)
+        sc = self.scenario
+        if self.fence_axes and any(
+            distance_to_aoa_m(fix.point, a, sc) < sc.airspace.keepout_m for a in self.fence_axes
+        ):
+            self.fixes_in_fence += 1
         for other in self.drones:
             if other is drone or not other.live or other.fix is None:
                 continue
@@ -448,6 +456,7 @@ class MavlinkFleet:
         self._close_interval(t - 1)
         self.t = t
         self._minute_started = self.clock()
+        self._since_arrive = []
         if t < self.scenario.timeline.drones_on_station_min:
             return None
         cells, paths, lost = [], [], []
@@ -505,14 +514,13 @@ class MavlinkFleet:
             self.events.append(f"vehicle {','.join(late)} not at its cell at the minute's end")
 
     def _count_incursions(self) -> None:
-        """Fixes since the last ``fly`` within D_m of an axis flown this minute."""
+        """Fixes since the minute began within D_m of an axis flown this minute."""
         sc = self.scenario
-        for fix in self._since_fly if self._flown else ():
+        for fix in self._since_arrive if self._flown else ():
             for axis in self._flown:
                 if distance_to_aoa_m(fix.point, axis, sc) < sc.airspace.keepout_m:
                     self.incursions += 1
         self._flown = ()
-        self._since_fly = []
 
     def _close_interval(self, t: int) -> None:
         """Give the fixes since the last minute boundary their minutes (t plus the fraction)."""
@@ -578,6 +586,7 @@ class MavlinkFleet:
             "transfer_retries": c.transfer_retries,
             "link_losses": c.link_losses,
             "lockstep_timeouts": c.lockstep_timeouts,
+            "fixes_within_advised_keepouts": self.fixes_in_fence,
             "vehicles_lost": list(c.vehicles_lost),
             "messages_sent": stats.sent,
             "messages_received": stats.received,
