@@ -279,7 +279,10 @@ def run(args: argparse.Namespace) -> int:
 def _last_minute(out: Path) -> int:
     import json
 
-    return int(json.loads((out / "summary.json").read_text()).get("minutes_done", 0))
+    try:
+        return int(json.loads((out / "summary.json").read_text()).get("minutes_done", 0))
+    except (OSError, ValueError):  # stopped while the vehicles were taking off
+        return 0
 
 
 class _Stopped(Exception):

@@ -316,6 +316,7 @@ class MavlinkFleet:
                 missing = [self.vehicles.urls[i] for i in range(len(links)) if i not in found]
                 raise VehicleError(
                     f"{', '.join(missing)}: no vehicle heard within {self.config.discover_s:g} s"
+                    + self._exited()
                 )
             self.pump(0.05)
         for index in range(len(links)):
@@ -346,6 +347,13 @@ class MavlinkFleet:
             assert pos is not None
             drone.home = (fix.lat, fix.lon, pos.alt_m - pos.relative_alt_m)
             self._stream_positions(drone)
+
+    def _exited(self) -> str:
+        gone = self.vehicles.exited()
+        if not gone:
+            return ""
+        logs = ", ".join(f"vehicle-{i + 1}.log" for i in gone)
+        return f" (a spawned vehicle exited: see {logs} in the output folder)"
 
     def _stream_positions(self, drone: Drone) -> None:
         """Ask for ``GLOBAL_POSITION_INT`` ten times a simulated second (at most 50 Hz)."""
