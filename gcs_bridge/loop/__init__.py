@@ -5,6 +5,7 @@ Layers, each importing only those above it:
 - ``frame``: the scenario's airspace on the Earth (cells <-> WGS84, fence polygons);
 - ``fanout``: several vehicle links as one link for one ground station;
 - ``vehicles``: spawned ``wildfire-gcs vehicle`` processes, or links to running vehicles;
+- ``state``: the loop's settings (:class:`LoopConfig`), each vehicle, every fix, the counters;
 - ``fleet``: :class:`MavlinkFleet`, the :class:`sim.episode.Fleet` that flies them
   (missions, keep-out fences, lockstep minutes, positions and safety from telemetry);
 - ``helicopters``: where each S-70 is, minute by minute;
@@ -16,7 +17,7 @@ refusing to arm) raises :class:`VehicleError` before the run starts; what vehicl
 the run (refused uploads, lost links) is recorded, never raised.
 """
 
-from gcs_bridge.loop.fleet import LoopConfig, MavlinkFleet
+from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.publisher import (
     Advisory,
@@ -26,6 +27,7 @@ from gcs_bridge.loop.publisher import (
     open_publisher,
 )
 from gcs_bridge.loop.runner import KeepAlive, LoopOptions, Stopped, run_loop, start_fleet
+from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 
 __all__ = [

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gcs_bridge.loop.fleet import LoopConfig, MavlinkFleet
+from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
 from gcs_bridge.loop.publisher import (
@@ -27,6 +27,7 @@ from gcs_bridge.loop.publisher import (
     advisory_for,
     open_publisher,
 )
+from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
 from gcs_bridge.progress import DroneStatus, minute_progress
