@@ -18,10 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from mission import AirspaceGrid, FireGrid, IncidentFrame, PolygonFence, aoa_exclusion
-from sim.drops import Drop, axis_of_advance
+from sim.drops import AOA, Drop, axis_of_advance
 from sim.scenario import Scenario
 
-__all__ = ["DropGeometry", "drop_geometry", "incident_frame"]
+__all__ = ["DropGeometry", "drop_geometry", "incident_frame", "keepout_fence"]
 
 LatLon = tuple[float, float]
 
@@ -70,8 +70,21 @@ def drop_geometry(
 ) -> DropGeometry:
     """The WGS84 geometry of ``drop`` (``frame`` defaults to :func:`incident_frame`)."""
     frame = frame or incident_frame(scenario)
-    (r0, c0), (r1, c1) = axis_of_advance(drop, scenario)
-    lat, lon = frame.fire_to_geodetic([drop.row, r0, r1], [drop.col, c0, c1])
-    start, end = (float(lat[1]), float(lon[1])), (float(lat[2]), float(lon[2]))
-    keepout = aoa_exclusion(frame.local, start, end, scenario.airspace.keepout_m)
-    return DropGeometry((float(lat[0]), float(lon[0])), start, end, keepout)
+    aoa = axis_of_advance(drop, scenario)
+    lat, lon = frame.fire_to_geodetic(drop.row, drop.col)
+    start, end = _aoa_geodetic(aoa, frame)
+    return DropGeometry((float(lat), float(lon)), start, end, keepout_fence(aoa, scenario, frame))
+
+
+def keepout_fence(aoa: AOA, scenario: Scenario, frame: IncidentFrame | None = None) -> PolygonFence:
+    """The exclusion polygon around an axis of advance (fire-grid coordinates): every point
+    within D_m (``airspace.keepout_m``) of it."""
+    frame = frame or incident_frame(scenario)
+    start, end = _aoa_geodetic(aoa, frame)
+    return aoa_exclusion(frame.local, start, end, scenario.airspace.keepout_m)
+
+
+def _aoa_geodetic(aoa: AOA, frame: IncidentFrame) -> tuple[LatLon, LatLon]:
+    (r0, c0), (r1, c1) = aoa
+    lat, lon = frame.fire_to_geodetic([r0, r1], [c0, c1])
+    return (float(lat[0]), float(lon[0])), (float(lat[1]), float(lon[1]))

@@ -20,8 +20,9 @@ Made, it publishes the incident's static description once (``wildfire.incident/1
   ``t`` (``belief``, ``uncertainty``, ``belief_fuel``);
 - the aircraft: each dict of ``aircraft`` (``id``, ``kind`` ``uas`` | ``helicopter``,
   ``lat``, ``lon``, ``alt_m`` above mean sea level, any extras such as ``link`` or
-  ``mission_progress``); ``aircraft=None`` places the drones at the centres of their
-  airspace cells in ``record.drones`` (``uas-1``, ``uas-2``; in-process runs);
+  ``mission_progress``, at the top level or under an ``extra`` mapping);
+  ``aircraft=None`` places the drones at the centres of their airspace cells in
+  ``record.drones`` (``uas-1``, ``uas-2``; in-process runs);
 - the advisory, derived from the record so the caller needs no second call: on every
   suppression decision (``record.decision.drops`` not None) the drops of the coming drop
   minute with their WGS84 geometry (:func:`sim.incident.drop_geometry`: the same keep-out
@@ -67,6 +68,7 @@ from sim.scenario import Scenario
 __all__ = ["EpisodePublisher", "NullPublisher", "scenario_incident_payload"]
 
 Aircraft = Sequence[Mapping[str, Any]]
+_AIRCRAFT_CORE = ("id", "kind", "lat", "lon", "alt_m")
 
 
 class EpisodePublisher:
@@ -145,7 +147,8 @@ class EpisodePublisher:
     def on_aircraft(self, t_min: float, aircraft: Aircraft) -> None:
         """Publish aircraft positions (each a dict, see the module docstring)."""
         for a in aircraft:
-            extra = {k: v for k, v in a.items() if k not in ("id", "kind", "lat", "lon", "alt_m")}
+            extra = {k: v for k, v in a.items() if k not in _AIRCRAFT_CORE}
+            extra.update(extra.pop("extra", None) or {})  # the loop nests its extras
             self.publisher.publish(
                 aircraft_payload(
                     t_min,

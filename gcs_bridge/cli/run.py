@@ -227,6 +227,7 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CliError(f"--out {out}: cannot create the folder ({exc.strerror})") from exc
+    from gcs_bridge.bus.session import BusError
     from gcs_bridge.loop import Stopped, VehicleError, run_loop
     from gcs_bridge.report import final_maps_png, timeline_png
 
@@ -246,6 +247,8 @@ def run(args: argparse.Namespace) -> int:
             )
     except VehicleError as exc:
         raise CliError(str(exc), status=1) from None
+    except BusError as exc:
+        raise CliError(str(exc)) from None
     except Stopped:
         last = _last_minute(out)
         print(f"stopped after {last} minutes; what was done is in {out}", file=sys.stderr)

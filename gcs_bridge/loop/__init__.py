@@ -9,7 +9,8 @@ Layers, each importing only those above it:
 - ``fleet``: :class:`MavlinkFleet`, the :class:`sim.episode.Fleet` that flies them
   (missions, keep-out fences, lockstep minutes, positions and safety from telemetry);
 - ``helicopters``: where each S-70 is, minute by minute;
-- ``publisher``: the :class:`Publisher` seam for the Zenoh bus, and :class:`NullPublisher`;
+- ``publisher``: the :class:`Publisher` seam, the Zenoh bus's episode publisher or
+  :class:`NullPublisher` (``--no-zenoh``);
 - ``runner``: :func:`run_loop`, one run with its output folder and display.
 
 Errors: a vehicle that cannot take part (not there, wrong type, outside the operating area,
@@ -19,19 +20,12 @@ the run (refused uploads, lost links) is recorded, never raised.
 
 from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
-from gcs_bridge.loop.publisher import (
-    Advisory,
-    NullPublisher,
-    Publisher,
-    PublisherOptions,
-    open_publisher,
-)
+from gcs_bridge.loop.publisher import NullPublisher, Publisher, PublisherOptions, open_publisher
 from gcs_bridge.loop.runner import KeepAlive, LoopOptions, Stopped, run_loop, start_fleet
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 
 __all__ = [
-    "Advisory",
     "AirspaceMap",
     "KeepAlive",
     "LoopConfig",

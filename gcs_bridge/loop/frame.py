@@ -1,6 +1,6 @@
 """The scenario's grids on the Earth: airspace cells as waypoints, telemetry as cells.
 
-:class:`AirspaceMap` wraps the incident frame of a scenario (:class:`mission.IncidentFrame`
+:class:`AirspaceMap` wraps the incident frame of a scenario (:func:`sim.incident.incident_frame`:
 at ``scenario.origin``, the north-west corner of the fire grid) with the scenario's own
 airspace levels (level k at ``level0_alt_m + k * cell_m`` above ground, the ground taken
 at the origin's altitude). Airspace positions are fractional ``(row, col, level)``: the
@@ -14,19 +14,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mission import (
-    AirspaceGrid,
-    FencePlan,
-    FireGrid,
-    IncidentFrame,
-    PolygonFence,
-    aoa_exclusion,
-    operating_area,
-    point_in_polygon,
-    polygon_to_local,
-)
+from mission import FencePlan, PolygonFence, operating_area, point_in_polygon, polygon_to_local
 from sim.drops import AOA
 from sim.episode import Point
+from sim.incident import incident_frame, keepout_fence
 from sim.scenario import Scenario
 
 __all__ = ["AirspaceMap"]
@@ -37,16 +28,8 @@ class AirspaceMap:
 
     def __init__(self, scenario: Scenario, operating_margin_m: float = 100.0) -> None:
         self.scenario = scenario
-        a = scenario.airspace
-        lat, lon, alt = scenario.origin
-        self.incident = IncidentFrame(
-            lat,
-            lon,
-            alt,
-            FireGrid(scenario.rows, scenario.cols, scenario.cell_m),
-            AirspaceGrid(a.rows, a.cols, a.cell_m, a.levels, a.cell_m),
-        )
-        self.ground_m = alt
+        self.incident = incident_frame(scenario)
+        self.ground_m = scenario.origin[2]
         self.operating_area = operating_area(self.incident, operating_margin_m)
 
     # -- positions -------------------------------------------------------------------------
@@ -84,11 +67,8 @@ class AirspaceMap:
     # -- fences ----------------------------------------------------------------------------
     def keepout(self, aoa: AOA) -> PolygonFence:
         """The exclusion polygon around an axis of advance (fire-grid coordinates): every
-        point within D_m (``airspace.keepout_m``) of it."""
-        (r0, c0), (r1, c1) = aoa
-        lat, lon = self.incident.fire_to_geodetic(np.array([r0, r1]), np.array([c0, c1]))
-        start, end = (float(lat[0]), float(lon[0])), (float(lat[1]), float(lon[1]))
-        return aoa_exclusion(self.incident.local, start, end, self.scenario.airspace.keepout_m)
+        point within D_m (``airspace.keepout_m``) of it: the polygon the advisory shows."""
+        return keepout_fence(aoa, self.scenario, self.incident)
 
     def fence(self, keepouts: Sequence[AOA] = ()) -> FencePlan:
         """The operating-area inclusion polygon and an exclusion polygon per keep-out."""

@@ -11,7 +11,6 @@ the aircraft (drones and helicopters) and any advisory for the publisher, the di
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,18 +19,11 @@ from typing import Any
 from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
-from gcs_bridge.loop.publisher import (
-    PUBLISHES,
-    Publisher,
-    PublisherOptions,
-    advisory_for,
-    open_publisher,
-)
+from gcs_bridge.loop.publisher import Publisher, PublisherOptions, open_publisher
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
 from gcs_bridge.progress import DroneStatus, minute_progress
-from sim.drops import axis_of_advance
 from sim.episode import (
     Controller,
     Decision,
@@ -118,15 +110,6 @@ class _Minutes:
         self.writer.tracks(self.tracks(record))
         if fleet is not None:
             self.writer.extra["mavlink"] = fleet.summary()
-        if record.decision.drops:
-            drop_t = self.next_drop(record.t)
-            if drop_t is not None:
-                aoas = tuple(axis_of_advance(d, self.scenario) for d in record.decision.drops)
-                self.publisher.on_advisory(
-                    advisory_for(
-                        record, drop_t, record.decision.drops, aoas, self.scenario, self.where
-                    )
-                )
         self.publisher.on_minute(record, self.aircraft(record))
         for hook in self.hooks:
             hook(record, fleet)
@@ -210,12 +193,13 @@ def run_loop(
     """
     out.mkdir(parents=True, exist_ok=True)
     where = AirspaceMap(scenario)
-    fleet = start_fleet(scenario, out, options, interrupt) if options.mavlink else None
-    publisher = open_publisher(options.publisher, scenario)
-    if options.publisher.enabled and not PUBLISHES:
-        print(
-            "note: Zenoh publishing is not part of run yet; nothing is published", file=sys.stderr
-        )
+    publisher = open_publisher(options.publisher, scenario)  # a bad Zenoh setting fails first
+    try:
+        fleet = start_fleet(scenario, out, options, interrupt) if options.mavlink else None
+    except BaseException:
+        publisher.close("failed")
+        raise
+    state: str = "failed"
     writer = RunWriter(out, scenario, settings)
     horizon = minutes or scenario.timeline.minutes
     try:
@@ -240,14 +224,16 @@ def run_loop(
             writer.extra["zenoh"] = publisher.counters()
         writer.acks(publisher.acks())
         writer.finish(result.summary)
+        state = "finished"
         return result, writer
     except Stopped as stop:
         writer.abort(f"stopped by {stop.args[0]}")
+        state = "interrupted"
         raise
     except BaseException as exc:
         writer.abort(f"failed: {exc}")
         raise
     finally:
-        publisher.close()
+        publisher.close(state, result.summary if state == "finished" else None)
         if fleet is not None:
             fleet.close()
