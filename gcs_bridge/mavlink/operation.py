@@ -3,9 +3,12 @@
 An :class:`Operation` is a small state machine driven from outside: ``start()`` sends the
 first message, ``handle(msg)`` takes every received message (it keeps only those from its
 target and addressed to us), ``poll()`` checks the one timer. Timeouts and retries live
-here once: when the timer expires the operation either retries (the subclass resends) or,
-after ``max_retries`` consecutive timeouts without progress, finishes with its timeout
-outcome. Every operation finishes exactly once, through :meth:`Operation._finish`.
+here once: when the timer expires the operation either retries (the subclass resends) or
+finishes with its timeout outcome: after ``max_retries`` consecutive timeouts without
+progress (a retry budget; None for none), or when the subclass says it cannot go on
+(:meth:`Operation._can_retry`: transfers give up only when the vehicle has gone silent).
+The operation notes when its target was last heard from (any message of that system).
+Every operation finishes exactly once, through :meth:`Operation._finish`.
 """
 
 from __future__ import annotations
@@ -29,7 +32,12 @@ class Operation(ABC, Generic[OutcomeT]):
     """One exchange with one vehicle, finishing with an outcome of type ``OutcomeT``."""
 
     def __init__(
-        self, target: Address, own: Address, send: Sender, clock: Clock, max_retries: int
+        self,
+        target: Address,
+        own: Address,
+        send: Sender,
+        clock: Clock,
+        max_retries: int | None,
     ) -> None:
         self.target = target
         self.own = own
@@ -41,6 +49,8 @@ class Operation(ABC, Generic[OutcomeT]):
         self.total_retries = 0
         self.outcome: OutcomeT | None = None
         self._started = False
+        self.last_heard = clock.now()
+        self.last_progress = clock.now()
 
     # -- driven from outside -------------------------------------------------------
     @property
@@ -56,17 +66,22 @@ class Operation(ABC, Generic[OutcomeT]):
         if self._started:
             raise RuntimeError("an operation starts once")
         self._started = True
+        self.last_heard = self.last_progress = self._clock.now()
         self._begin()
 
     def handle(self, msg: Message) -> None:
-        if self.done or not self._started or not self._concerns_us(msg):
+        if self.done or not self._started:
             return
-        self._on_message(msg)
+        if msg.get_srcSystem() == self.target.system:
+            self.last_heard = self._clock.now()
+        if self._concerns_us(msg):
+            self._on_message(msg)
 
     def poll(self) -> None:
         if self.done or self._deadline is None or self._clock.now() < self._deadline:
             return
-        if self._retries >= self._max_retries or not self._can_retry():
+        budget_spent = self._max_retries is not None and self._retries >= self._max_retries
+        if budget_spent or not self._can_retry():
             self._finish(self._timed_out())
             return
         self._retries += 1
@@ -89,6 +104,7 @@ class Operation(ABC, Generic[OutcomeT]):
     def _progress(self) -> None:
         """The vehicle moved the exchange forward: the retry count starts again."""
         self._retries = 0
+        self.last_progress = self._clock.now()
 
     def _finish(self, outcome: OutcomeT) -> None:
         if self.outcome is None:
@@ -96,6 +112,7 @@ class Operation(ABC, Generic[OutcomeT]):
             self._deadline = None
 
     def _can_retry(self) -> bool:
+        """False to finish at this timeout whatever the retry budget says."""
         return True
 
     def _concerns_us(self, msg: Message) -> bool:

@@ -24,6 +24,7 @@ from gcs_bridge.mavlink.operation import Operation
 from gcs_bridge.mavlink.telemetry import Telemetry, VehicleInfo
 from gcs_bridge.mavlink.transfer import Clear, Download, TransferConfig, TransferOutcome, Upload
 from mission.items import MissionItem, MissionType
+from mission.roundtrip import RoundTrip
 
 __all__ = ["GroundStation", "NoVehicle", "StationConfig"]
 
@@ -66,6 +67,7 @@ class GroundStation:
         self._operations: list[Operation[Any]] = []
         self._next_heartbeat = self.clock.now()
         self._lost: set[int] = set()
+        self._round_trips: dict[int, RoundTrip] = {}
         self.send_errors = 0
 
     # -- the loop ------------------------------------------------------------------
@@ -169,17 +171,32 @@ class GroundStation:
         info = self.telemetry.vehicle(sysid)
         return Address(sysid, info.component_id if info else mavlink.MAV_COMP_ID_AUTOPILOT1)
 
+    def round_trip(self, sysid: int) -> RoundTrip:
+        """The round-trip estimate of vehicle ``sysid``, shared by all its transfers."""
+        if sysid not in self._round_trips:
+            self._round_trips[sysid] = self.config.transfer.round_trip()
+        return self._round_trips[sysid]
+
     # -- blocking helpers ----------------------------------------------------------
     def upload(
         self, sysid: int, items: Sequence[MissionItem], mission_type: MissionType
     ) -> TransferOutcome:
-        return self.run(Upload(items, mission_type, *self.endpoints(sysid), self.config.transfer))
+        return self.run(
+            Upload(items, mission_type, *self.endpoints(sysid), self.config.transfer,
+                   rtt=self.round_trip(sysid))
+        )  # fmt: skip
 
     def download(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(Download(mission_type, *self.endpoints(sysid), self.config.transfer))
+        return self.run(
+            Download(mission_type, *self.endpoints(sysid), self.config.transfer,
+                     rtt=self.round_trip(sysid))
+        )  # fmt: skip
 
     def clear(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(Clear(mission_type, *self.endpoints(sysid), self.config.transfer))
+        return self.run(
+            Clear(mission_type, *self.endpoints(sysid), self.config.transfer,
+                  rtt=self.round_trip(sysid))
+        )  # fmt: skip
 
     def command(
         self, sysid: int, command: int, params: Sequence[float] = (), frame: int | None = None

@@ -5,12 +5,25 @@ each transfer is an :class:`~gcs_bridge.mavlink.operation.Operation` with an exp
 :class:`Step`, the retry and timeout logic of its base class, and one finishing point
 that reports a :class:`TransferOutcome` with a closed :class:`Result`.
 
+Timers and giving up (what a lossy radio needs):
+- Every timeout is the :class:`~mission.roundtrip.RoundTrip` estimate of the vehicle's
+  round trip (RFC 6298, shared by every transfer with that vehicle): milliseconds on a
+  loopback link, a little over the round trip on a 300 ms radio.
+- A transfer gives up when the vehicle has been silent (no message at all, heartbeats
+  included) for ``link_timeout_s``, when nothing moved it forward for ``stall_timeout_s``
+  (a vehicle that heartbeats but ignores the protocol), or, only if one is set, after
+  ``max_retries`` consecutive timeouts: never after a fixed count of lost frames otherwise.
+- An upload the vehicle dropped (``MISSION_ACK(OPERATION_CANCELLED)``, or a live vehicle
+  that has not requested anything for ``restart_after_s``) starts again with
+  ``MISSION_COUNT``.
+
 Tolerances, from what real autopilots do:
 - ArduPilot answers an out-of-sequence item with ``MISSION_ACK(INVALID_SEQUENCE)`` and then
   carries on requesting: an upload counts that NACK and keeps going (the timer still runs).
 - Requests may repeat, go back, or arrive out of range (a corrupted or stale frame): the
-  upload answers any in-range request and ignores the others, and a request repeated
-  within a quarter of ``item_timeout_s`` (a network duplicate) is answered once.
+  upload answers any in-range request and ignores the others, and a request for the item
+  sent less than one smoothed round trip ago (sent before our item could have arrived: a
+  duplicate, or the vehicle's own re-request crossing ours) is not answered again.
 - An ``ACCEPTED`` ACK before the last item was requested is stale (a duplicate from an
   earlier transfer) and is ignored.
 """
@@ -26,11 +39,13 @@ from gcs_bridge.mavlink.clock import Clock
 from gcs_bridge.mavlink.operation import Operation, Sender
 from gcs_bridge.mavlink.validate import validate_items
 from mission.items import MissionItem, MissionType
+from mission.roundtrip import RoundTrip
 
 __all__ = [
     "Clear",
     "Download",
     "Result",
+    "RoundTrip",
     "Step",
     "TransferConfig",
     "TransferOutcome",
@@ -85,22 +100,41 @@ class Step(Enum):
 
 @dataclass(frozen=True)
 class TransferConfig:
-    """Timeouts and retries (the MAVLink mission protocol's defaults).
+    """Timers and when to give up.
 
-    ``timeout_s``: waiting for an answer to MISSION_COUNT, MISSION_REQUEST_LIST,
-    MISSION_CLEAR_ALL or the final item (default 1.5 s). ``item_timeout_s``: waiting for
-    the next request during an upload, or the next item during a download (default 0.25 s).
-    ``max_retries``: consecutive timeouts without progress before giving up (default 5;
-    raise it for lossy radios).
+    ``timeout_s``: the retransmission timeout before any round trip has been measured
+    (default 0.25 s, the MAVLink spec's per-item timeout: on a slower link the first
+    exchanges are resent and the backoff they carry reaches the round trip within a few
+    messages, see :mod:`mission.roundtrip`); then the timeout adapts to the round trip, within
+    ``min_timeout_s`` (default 10 ms) and ``max_timeout_s`` (default 3 s).
+    ``link_timeout_s``: give up when nothing at all has been heard from the vehicle for this
+    long (default 5 s, ArduPilot's ``FS_GCS_TIMEOUT``). ``stall_timeout_s``: give up when the
+    transfer has not moved forward for this long although the vehicle is heard (default
+    30 s). ``restart_after_s``: an upload the vehicle has not requested anything of for this
+    long is started again (default 3 s; ArduPilot re-requests every second, PX4 every 250 ms).
+    ``max_retries``: a retry budget (consecutive timeouts without progress), or None (default):
+    retry for as long as the vehicle is heard.
     """
 
-    timeout_s: float = 1.5
-    item_timeout_s: float = 0.25
-    max_retries: int = 5
+    timeout_s: float = 0.25
+    max_retries: int | None = None
+    min_timeout_s: float = 0.01
+    max_timeout_s: float = 3.0
+    link_timeout_s: float = 5.0
+    stall_timeout_s: float = 30.0
+    restart_after_s: float = 3.0
 
     def __post_init__(self) -> None:
-        if self.timeout_s <= 0 or self.item_timeout_s <= 0 or self.max_retries < 0:
-            raise ValueError("timeouts must be positive and max_retries not negative")
+        timers = (self.timeout_s, self.min_timeout_s, self.link_timeout_s,
+                  self.stall_timeout_s, self.restart_after_s)  # fmt: skip
+        if min(timers) <= 0 or self.max_timeout_s < self.min_timeout_s:
+            raise ValueError("timeouts must be positive, min_timeout_s <= max_timeout_s")
+        if self.max_retries is not None and self.max_retries < 0:
+            raise ValueError("max_retries must not be negative")
+
+    def round_trip(self) -> RoundTrip:
+        """A fresh estimator with these bounds."""
+        return RoundTrip(self.timeout_s, self.min_timeout_s, self.max_timeout_s)
 
 
 @dataclass(frozen=True)
@@ -115,6 +149,7 @@ class TransferOutcome:
     retries: int = 0
     nacks_tolerated: int = 0
     all_items_sent: bool = False
+    restarts: int = 0
 
     @property
     def ok(self) -> bool:
@@ -126,7 +161,11 @@ class TransferOutcome:
 
 
 class _Transfer(Operation[TransferOutcome]):
-    """What upload, download and clear share: the store, the step, the outcome."""
+    """What upload, download and clear share: the store, the step, the timers, the outcome.
+
+    ``rtt`` is the round-trip estimate of the vehicle (the station shares one per vehicle
+    between transfers); by default each transfer starts its own from ``config``.
+    """
 
     def __init__(
         self,
@@ -136,13 +175,18 @@ class _Transfer(Operation[TransferOutcome]):
         send: Sender,
         clock: Clock,
         config: TransferConfig = TransferConfig(),
+        *,
+        rtt: RoundTrip | None = None,
     ) -> None:
         super().__init__(target, own, send, clock, config.max_retries)
         self.mission_type = MissionType(mission_type)
         self.config = config
+        self.rtt = rtt if rtt is not None else config.round_trip()
         self._step = Step.DONE
         self.nacks_tolerated = 0
         self.ignored = 0
+        self.restarts = 0
+        self._probe: tuple[object, float, int] | None = None
 
     def _concerns_us(self, msg: Message) -> bool:
         return (
@@ -154,6 +198,41 @@ class _Transfer(Operation[TransferOutcome]):
     def step(self) -> Step:
         return Step.DONE if self.done else self._step
 
+    # -- timers --------------------------------------------------------------------
+    def _sent(self, what: object) -> None:
+        """``what`` went out: time its answer (Karn: count retransmissions) and arm the timer."""
+        now = self._clock.now()
+        if self._probe is not None and self._probe[0] == what:
+            self._probe = (what, self._probe[1], self._probe[2] + 1)
+        else:
+            self._probe = (what, now, 1)
+        self._arm(self.rtt.timeout(self._retries))
+
+    def _answered(self, what: object) -> None:
+        """The vehicle answered ``what``: a round-trip sample if it was the message timed."""
+        if self._probe is not None and self._probe[0] == what:
+            self.rtt.observe(self._clock.now() - self._probe[1], self._probe[2])
+            self._probe = None
+
+    def _silence(self) -> float:
+        return self._clock.now() - self.last_heard
+
+    def _can_retry(self) -> bool:
+        now = self._clock.now()
+        return (
+            now - self.last_heard < self.config.link_timeout_s
+            and now - self.last_progress < self.config.stall_timeout_s
+        )
+
+    def _why_given_up(self) -> str:
+        """Why the timer ended the transfer (appended to the step's detail)."""
+        if self._silence() >= self.config.link_timeout_s:
+            return f"; nothing heard from the vehicle for {self._silence():.1f} s (link lost)"
+        if self._clock.now() - self.last_progress >= self.config.stall_timeout_s:
+            return f"; no progress for {self.config.stall_timeout_s:g} s"
+        return f"; {self._retries} retries without progress"
+
+    # -- outcomes ------------------------------------------------------------------
     def _outcome(self, result: Result, detail: str = "", **fields: object) -> TransferOutcome:
         return TransferOutcome(
             result=result,
@@ -161,6 +240,7 @@ class _Transfer(Operation[TransferOutcome]):
             detail=detail,
             retries=self.total_retries,
             nacks_tolerated=self.nacks_tolerated,
+            restarts=self.restarts,
             **fields,  # type: ignore[arg-type]
         )
 
@@ -191,6 +271,10 @@ class _Transfer(Operation[TransferOutcome]):
             self._end(Result.CANCELLED, "cancelled before it started")
 
 
+#: what a round-trip probe times besides item numbers
+_COUNT, _LIST, _CLEAR = "count", "list", "clear"
+
+
 class Upload(_Transfer):
     """Upload ``items`` (validated before anything is sent)."""
 
@@ -203,32 +287,37 @@ class Upload(_Transfer):
         send: Sender,
         clock: Clock,
         config: TransferConfig = TransferConfig(),
+        *,
+        rtt: RoundTrip | None = None,
     ) -> None:
-        super().__init__(mission_type, target, own, send, clock, config)
+        super().__init__(mission_type, target, own, send, clock, config, rtt=rtt)
         self.items = tuple(items)
         self._highest = -1
+        self._best = -1
         self._last = -1
         self._last_sent_at = -1.0
+        self._last_request_at = 0.0
 
     def _begin(self) -> None:
         problem = validate_items(self.items, self.mission_type)
         if problem is not None:
             self._end(Result.INVALID_INPUT, problem)
             return
-        self._step = Step.SEND_COUNT
         self._send_count()
 
     def _send_count(self) -> None:
+        self._step = Step.SEND_COUNT
+        self._last_request_at = self._clock.now()
         msg = mavlink.MAVLink_mission_count_message(
             self.target.system, self.target.component, len(self.items), self.mission_type
         )
         if self._send(msg):
-            self._arm(self.config.timeout_s)
+            self._sent(_COUNT)
 
     def _send_item(self, seq: int) -> None:
         if self._send(encode_item(self.items[seq], self.target)):
-            last = seq == len(self.items) - 1
-            self._arm(self.config.timeout_s if last else self.config.item_timeout_s)
+            self._last, self._last_sent_at = seq, self._clock.now()
+            self._sent(seq)
 
     def _on_message(self, msg: Message) -> None:
         kind = msg.get_type()
@@ -242,45 +331,70 @@ class Upload(_Transfer):
             self.ignored += 1
             return
         now = self._clock.now()
-        if seq == self._last and now - self._last_sent_at < self.config.item_timeout_s / 4:
-            self.ignored += 1  # a duplicated request: answering it twice floods slow links
+        self._last_request_at = now
+        self._answered(_COUNT if self._step is Step.SEND_COUNT else seq - 1)
+        if seq == self._last and now - self._last_sent_at < self.rtt.duplicate_window():
+            self.ignored += 1  # asked before our copy could arrive: answering floods the link
             return
         if seq > self._highest:
             self._highest = seq
-            self._progress()
+            self._retries = 0
+            if seq > self._best:
+                self._best = seq
+                self._progress()
         self._step = Step.SEND_ITEMS
-        self._last, self._last_sent_at = seq, now
         self._send_item(seq)
 
     def _on_ack(self, code: int) -> None:
         if code == mavlink.MAV_MISSION_INVALID_SEQUENCE:
             self.nacks_tolerated += 1
+        elif code == mavlink.MAV_MISSION_OPERATION_CANCELLED and not self._all_sent:
+            self.restarts += 1  # the vehicle gave up on this upload: start it again
+            self._restart()
         elif code != mavlink.MAV_MISSION_ACCEPTED:
             self._end_on_ack(code)
         elif self._all_sent:
+            self._answered(len(self.items) - 1)
             self._end(Result.SUCCESS, all_items_sent=True, ack_code=code)
         else:
             self.ignored += 1
+
+    def _restart(self) -> None:
+        self._highest = self._last = -1
+        self._retries = 0
+        self._send_count()
 
     @property
     def _all_sent(self) -> bool:
         return self._highest == len(self.items) - 1
 
     def _on_timeout(self) -> None:
+        dropped = self._clock.now() - self._last_request_at >= self.config.restart_after_s
         if self._step is Step.SEND_COUNT:
             self._send_count()
+        elif dropped and not self._all_sent:
+            self.restarts += 1  # the vehicle is heard but no longer asks: it dropped the upload
+            self._restart()
         else:
             self._send_item(self._last)
 
+    def _can_retry(self) -> bool:
+        waited = self._clock.now() - self._last_request_at
+        if self._all_sent and waited >= self.config.restart_after_s:
+            return False  # the final ACK is lost: let a download settle it
+        return super()._can_retry()
+
     def _timed_out(self) -> TransferOutcome:
-        if self._step is Step.SEND_COUNT:
+        if self._step is Step.SEND_COUNT and self._best < 0:
             detail = "the vehicle never requested an item"
         elif self._all_sent:
             detail = "no MISSION_ACK after the last item"
         else:
-            detail = f"the vehicle stopped requesting after item {self._highest}"
+            detail = f"the vehicle stopped requesting after item {self._best}"
         if self.nacks_tolerated:
             detail += f" ({self.nacks_tolerated} INVALID_SEQUENCE NACKs)"
+        if not self._all_sent:
+            detail += self._why_given_up()
         return self._outcome(Result.TIMEOUT, detail, all_items_sent=self._all_sent)
 
 
@@ -295,8 +409,10 @@ class Download(_Transfer):
         send: Sender,
         clock: Clock,
         config: TransferConfig = TransferConfig(),
+        *,
+        rtt: RoundTrip | None = None,
     ) -> None:
-        super().__init__(mission_type, target, own, send, clock, config)
+        super().__init__(mission_type, target, own, send, clock, config, rtt=rtt)
         self.count = -1
         self._items: list[MissionItem] = []
 
@@ -309,18 +425,20 @@ class Download(_Transfer):
             self.target.system, self.target.component, self.mission_type
         )
         if self._send(msg):
-            self._arm(self.config.timeout_s)
+            self._sent(_LIST)
 
     def _request_item(self) -> None:
+        seq = len(self._items)
         msg = mavlink.MAVLink_mission_request_int_message(
-            self.target.system, self.target.component, len(self._items), self.mission_type
+            self.target.system, self.target.component, seq, self.mission_type
         )
         if self._send(msg):
-            self._arm(self.config.item_timeout_s)
+            self._sent(seq)
 
     def _on_message(self, msg: Message) -> None:
         kind = msg.get_type()
         if kind == "MISSION_COUNT" and self._step is Step.REQUEST_LIST:
+            self._answered(_LIST)
             self._progress()
             self.count = msg.count
             self._step = Step.REQUEST_ITEMS
@@ -342,9 +460,8 @@ class Download(_Transfer):
         expected = len(self._items)
         if msg.seq != expected:
             self.ignored += 1
-            if msg.seq > expected:
-                self._request_item()
             return
+        self._answered(expected)
         self._progress()
         self._items.append(decode_item(msg))
         self._next_or_finish()
@@ -366,7 +483,7 @@ class Download(_Transfer):
             detail = "the vehicle never answered MISSION_REQUEST_LIST"
         else:
             detail = f"item {len(self._items)} of {self.count} never arrived"
-        return self._outcome(Result.TIMEOUT, detail)
+        return self._outcome(Result.TIMEOUT, detail + self._why_given_up())
 
 
 class Clear(_Transfer):
@@ -378,6 +495,7 @@ class Clear(_Transfer):
 
     def _on_message(self, msg: Message) -> None:
         if msg.get_type() == "MISSION_ACK":
+            self._answered(_CLEAR)
             self._end_on_ack(msg.type)
 
     def _on_timeout(self) -> None:
@@ -385,7 +503,9 @@ class Clear(_Transfer):
             self.target.system, self.target.component, self.mission_type
         )
         if self._send(msg):
-            self._arm(self.config.timeout_s)
+            self._sent(_CLEAR)
 
     def _timed_out(self) -> TransferOutcome:
-        return self._outcome(Result.TIMEOUT, "no MISSION_ACK to MISSION_CLEAR_ALL")
+        return self._outcome(
+            Result.TIMEOUT, "no MISSION_ACK to MISSION_CLEAR_ALL" + self._why_given_up()
+        )

@@ -2,7 +2,10 @@
 
 :meth:`Autopilot.step` is one tick: read the link, fly ``speedup`` times the elapsed clock
 time in sub-steps, check the ground-station heartbeat, run the transfers' timers and send
-the telemetry that is due. :meth:`Autopilot.run` ticks at ``loop_hz`` until stopped.
+the telemetry that is due. :meth:`Autopilot.run` is event-driven: it ticks when a frame
+arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as
+fast as the link carries frames (a ground station is measured, not the vehicle's clock);
+flight is integrated at least ``loop_hz`` times a second while armed.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ class VehicleConfig:
     speedup: float = 1.0
     """Simulated seconds per clock second."""
     loop_hz: float = 50.0
-    """Ticks per clock second in :meth:`Autopilot.run`."""
+    """Flight integration ticks per clock second in :meth:`Autopilot.run` while armed."""
     max_substep_s: float = 0.1
     """Longest simulated integration step (s)."""
     params: tuple[tuple[str, float], ...] = ()
@@ -325,12 +328,26 @@ class Autopilot:
             self.yaw = math.atan2(new.vel[0], new.vel[1])  # heading from north, clockwise
 
     # -- running -------------------------------------------------------------------------
-    def run(self, stop: threading.Event) -> None:
-        """Tick at ``loop_hz`` (wall clock) until ``stop`` is set, then close the link."""
-        period = 1.0 / self.config.loop_hz
+    def next_due(self) -> float:
+        """Clock time of the next thing to do without input: telemetry, a transfer timer,
+        a delayed frame, or (armed) the next flight tick."""
+        now = self.clock.now()
+        due = [self.streams.next_time(now)]
+        for timer in (self.server.next_due(), self.link.next_due()):
+            if timer is not None:
+                due.append(timer)
+        if self.armed:
+            due.append(self._last_tick + 1.0 / self.config.loop_hz)
+        return min(due)
+
+    def run(self, stop: threading.Event, *, idle_s: float = 0.1) -> None:
+        """Tick on every arriving frame and every timer until ``stop`` is set (checked at
+        least every ``idle_s``), then close the link."""
         try:
             while not stop.is_set():
                 self.step()
-                stop.wait(period)
+                wait = min(self.next_due() - self.clock.now(), idle_s)
+                if wait > 0:
+                    self.link.wait(wait)
         finally:
             self.link.close()

@@ -44,6 +44,10 @@ class Transport(Protocol):
 
     def write(self, data: bytes) -> None: ...
 
+    def wait(self, timeout: float) -> None:
+        """Return when bytes may have arrived, or after ``timeout`` seconds."""
+        ...
+
     def close(self) -> None: ...
 
 
@@ -67,6 +71,10 @@ class MavfileTransport:
     def write(self, data: bytes) -> None:
         self.conn.write(data)
 
+    def wait(self, timeout: float) -> None:
+        if timeout > 0:
+            self.conn.select(timeout)
+
     def close(self) -> None:
         self.conn.close()
 
@@ -85,6 +93,9 @@ class MemoryTransport:
 
     def write(self, data: bytes) -> None:
         self.outbox.append(bytes(data))
+
+    def wait(self, timeout: float) -> None:
+        """Tests drive the clock themselves: nothing to wait for."""
 
     def close(self) -> None:
         self.inbox.clear()
@@ -218,6 +229,18 @@ class VehicleLink:
             self._log(msg.get_msgbuf())
             out.append(msg)
         return out
+
+    def next_due(self) -> float | None:
+        """Clock time of the next delayed frame (either way), None when none is held."""
+        due = [q[0][0] for q in (self._delayed_out, self._delayed_in) if q]
+        return min(due, default=None)
+
+    def wait(self, timeout: float) -> None:
+        """Wait for input, at most ``timeout`` s and no later than the next delayed frame."""
+        due = self.next_due()
+        if due is not None:
+            timeout = min(timeout, due - self.clock.now())
+        self.transport.wait(timeout)
 
     def _log(self, frame: bytes | bytearray) -> None:
         if self.tlog is not None:

@@ -7,9 +7,11 @@ and messages leave through an injected sender, so the tests run without sleeping
 
 Behaviour (the MAVLink spec, PX4's timing):
 - ``MISSION_COUNT`` starts an upload (count 0 clears; too many items is ``NO_SPACE``); the
-  vehicle requests items with ``MISSION_REQUEST_INT`` in order, re-requests after
-  ``item_timeout_s`` and gives up after ``max_retries`` silent timeouts
-  (``OPERATION_CANCELLED``). An item out of order is dropped and the expected one re-requested.
+  vehicle requests items with ``MISSION_REQUEST_INT`` in order and re-requests patiently:
+  after twice the measured round trip to that ground station (:class:`~mission.roundtrip.RoundTrip`),
+  never sooner than ``item_timeout_s``, so the ground station's faster timer leads and a slow
+  radio is not flooded. It gives up (``OPERATION_CANCELLED``) only when no item has come
+  for ``stall_timeout_s``. An item out of order is dropped and the expected one re-requested.
 - Each item is checked on arrival (``mission.check_item``) and the whole plan at the end
   (the fence geometry); an error ACK ends the transfer and the old plan stays: a plan is
   replaced only when the new one is complete and valid (atomic upload).
@@ -34,6 +36,7 @@ from mission import (
     check_items,
 )
 from mission.clock import Clock
+from mission.roundtrip import RoundTrip
 from mission.wire import item_from_message, item_message
 from sim.vehicle.link import Sender, mavlink
 
@@ -66,9 +69,9 @@ class Result(Enum):
 @dataclass(frozen=True)
 class MissionServerConfig:
     item_timeout_s: float = 0.25
-    """Re-request an item after this long without it (spec: 250 ms per item)."""
-    max_retries: int = 20
-    """Silent timeouts in a row before an upload is abandoned (20 x 0.25 s = PX4's 5 s)."""
+    """Re-request an item after at least this long without it (spec: 250 ms per item)."""
+    stall_timeout_s: float = 10.0
+    """An upload with no item for this long is abandoned (ArduPilot: 8 s, PX4: 5 s)."""
     download_timeout_s: float = 5.0
     """A download with no request for this long is forgotten."""
     ack_memory_s: float = 5.0
@@ -87,6 +90,9 @@ class Upload:
     step: Step = Step.REQUESTING
     retries: int = 0
     result: Result | None = None
+    last_item_at: float = 0.0
+    probe: tuple[int, float, int] | None = None
+    """(seq requested, first request time, requests sent): times the round trip."""
 
     @property
     def expected(self) -> int:
@@ -134,6 +140,7 @@ class MissionServer:
         self.downloads: dict[MissionType, Download] = {}
         self.finished: list[tuple[str, MissionType, Result]] = []
         self._last_ack: dict[MissionType, tuple[float, tuple[int, int], MissionResult, int]] = {}
+        self._round_trips: dict[tuple[int, int], RoundTrip] = {}
         self._handlers = {
             "MISSION_COUNT": self._on_count,
             "MISSION_ITEM_INT": self._on_item,
@@ -187,12 +194,25 @@ class MissionServer:
             self._commit(mission_type, ())
             self._ack(partner, MissionResult.ACCEPTED, mission_type)
             return
-        up = Upload(mission_type, msg.count, partner, 0.0, [])
+        up = Upload(mission_type, msg.count, partner, 0.0, [], last_item_at=self.clock.now())
         self.uploads[mission_type] = up
         self._request(up)
 
+    def round_trip(self, partner: tuple[int, int]) -> RoundTrip:
+        """The measured round trip to ``partner`` (request sent -> item received)."""
+        if partner not in self._round_trips:
+            t = self.config.item_timeout_s
+            self._round_trips[partner] = RoundTrip(initial_s=t, min_s=t / 2, max_s=5.0)
+        return self._round_trips[partner]
+
     def _request(self, up: Upload) -> None:
-        up.deadline = self.clock.now() + self.config.item_timeout_s
+        now = self.clock.now()
+        rtt = self.round_trip(up.partner)
+        up.deadline = now + max(self.config.item_timeout_s, 2 * rtt.timeout())
+        if up.probe is not None and up.probe[0] == up.expected:
+            up.probe = (up.expected, up.probe[1], up.probe[2] + 1)
+        else:
+            up.probe = (up.expected, now, 1)
         self.send(
             mavlink.MAVLink_mission_request_int_message(
                 up.partner[0], up.partner[1], up.expected, int(up.mission_type)
@@ -221,8 +241,11 @@ class MissionServer:
         except (PlanError, ValueError, OverflowError) as exc:
             self._finish_upload(up, Result.REJECTED, getattr(exc, "result", MissionResult.INVALID))
             return
+        if up.probe is not None and up.probe[0] == msg.seq:
+            self.round_trip(partner).observe(self.clock.now() - up.probe[1], up.probe[2])
         up.items.append(item)
         up.retries = 0
+        up.last_item_at = self.clock.now()
         if up.expected < up.count:
             self._request(up)
             return
@@ -305,6 +328,11 @@ class MissionServer:
             self.on_set_current(msg.seq)
 
     # -- time ----------------------------------------------------------------------------
+    def next_due(self) -> float | None:
+        """Clock time of the next timer (a re-request or a forgotten download), or None."""
+        due = [t.deadline for t in (*self.uploads.values(), *self.downloads.values())]
+        return min(due, default=None)
+
     def tick(self) -> None:
         """Re-request overdue items, abandon silent uploads, forget stale downloads."""
         now = self.clock.now()
@@ -312,7 +340,7 @@ class MissionServer:
             if now < up.deadline:
                 continue
             up.retries += 1
-            if up.retries > self.config.max_retries:
+            if now - up.last_item_at >= self.config.stall_timeout_s:
                 self._finish_upload(up, Result.TIMED_OUT, MissionResult.OPERATION_CANCELLED)
             else:
                 self._request(up)

@@ -82,6 +82,10 @@ class Streams:
     def interval_us(self, msg_id: int) -> int:
         return int(self.intervals[msg_id] * 1e6) if msg_id in self.intervals else -1
 
+    def next_time(self, now: float) -> float:
+        """Clock time the next stream message is due."""
+        return min((self.next_due.get(m, now) for m in self.intervals), default=now + 1.0)
+
     def due(self, now: float) -> list[int]:
         out = []
         for msg_id, interval in self.intervals.items():

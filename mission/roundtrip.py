@@ -1,0 +1,78 @@
+"""Retransmission timeouts that follow the measured round trip (RFC 6298, as TCP's do).
+
+Both ends of a mission transfer keep one :class:`RoundTrip` per peer: an answer to a
+message is a round-trip sample; ``SRTT`` and ``RTTVAR`` are smoothed with RFC 6298's gains
+(1/8, 1/4) and the timeout is ``SRTT + max(G, 4 RTTVAR)``, bounded by ``min_s`` and
+``max_s``. Before the first sample the timeout is ``initial_s``.
+
+Where a radio differs from TCP's congested network (it loses frames, it is not congested):
+- Backoff is linear, not exponential: the n-th consecutive timeout of one message waits
+  ``(1 + n/2)`` timeouts. With 30 % loss each way half the exchanges fail, and doubling
+  would make the expected wait per item diverge.
+- Karn's rule: an answer to a retransmitted message is ambiguous and never enters the
+  average. It is still timed from the first transmission, an over-estimate, and joins the
+  window below, so a round trip that grew beyond the timeout lifts the window's minimum and
+  with it the estimate (no sample of a grown round trip would ever be clean otherwise).
+- An answer to a message sent once may come late because the *peer* retransmitted its
+  half (the vehicle re-requests on its own timer when its request was lost): that sample
+  measures the peer's timer, not the link, and fed back it would lift our timer above the
+  peer's and keep it there. Loss only ever adds delay, so the estimate is kept between the
+  minimum of the last ``WINDOW`` samples and twice that, and samples above twice it stay
+  out of the average.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+__all__ = ["WINDOW", "RoundTrip"]
+
+#: recent samples whose minimum bounds the plausible round trip
+WINDOW = 8
+_ALPHA, _BETA, _K = 1 / 8, 1 / 4, 4
+
+
+@dataclass
+class RoundTrip:
+    """A smoothed round-trip estimate and the retransmission timeout it implies."""
+
+    initial_s: float = 0.25
+    min_s: float = 0.01
+    max_s: float = 3.0
+    granularity_s: float = 0.001
+    srtt: float | None = None
+    rttvar: float = 0.0
+    samples: int = 0
+    recent: deque[float] = field(default_factory=lambda: deque(maxlen=WINDOW))
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_s <= self.max_s or self.initial_s <= 0:
+            raise ValueError("timeouts must be positive with min_s <= max_s")
+
+    def observe(self, elapsed_s: float, transmissions: int = 1) -> None:
+        """An answer ``elapsed_s`` after the first of ``transmissions`` sends of a message."""
+        if elapsed_s < 0 or (self.srtt is None and transmissions > 1):
+            return  # no estimate is better than an ambiguous first one
+        self.recent.append(elapsed_s)
+        floor = min(self.recent)
+        bound = 2 * floor + self.granularity_s
+        if self.srtt is None or not floor <= self.srtt <= bound:
+            self.srtt, self.rttvar = floor, floor / 2
+        elif transmissions == 1 and elapsed_s <= bound:
+            self.rttvar = (1 - _BETA) * self.rttvar + _BETA * abs(self.srtt - elapsed_s)
+            self.srtt = (1 - _ALPHA) * self.srtt + _ALPHA * elapsed_s
+        self.samples += transmissions == 1
+
+    def timeout(self, retries: int = 0) -> float:
+        """Seconds to wait for an answer after the ``retries``-th consecutive resend."""
+        base = (
+            self.initial_s
+            if self.srtt is None
+            else self.srtt + max(self.granularity_s, _K * self.rttvar)
+        )
+        return min(max(base * (1 + retries / 2), self.min_s), self.max_s)
+
+    def duplicate_window(self) -> float:
+        """A request for what was sent less than this ago was sent before it could arrive."""
+        return max(self.srtt or 0.0, self.min_s)
