@@ -460,6 +460,8 @@ class Download(_Transfer):
         expected = len(self._items)
         if msg.seq != expected:
             self.ignored += 1
+            if msg.seq > expected:  # the vehicle answered a request it misread: ask again now
+                self._request_item()
             return
         self._answered(expected)
         self._progress()

@@ -170,7 +170,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         radio.close()
     up, down = radio.forwarded["up"], radio.forwarded["down"]
-    print(f"forwarded {up} {down} dropped {radio.dropped['up']} {radio.dropped['down']}", flush=True)
+    print(
+        f"forwarded {up} {down} dropped {radio.dropped['up']} {radio.dropped['down']}", flush=True
+    )
     return 0
 
 

@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from gcs_bridge.mavlink import Result, StationConfig, TransferConfig, upload_and_verify
+from gcs_bridge.mavlink import Result, StationConfig, upload_and_verify
 from gcs_bridge.mavlink._wire import mavlink
 from gcs_bridge.mavlink.memlink import Faults
 from gcs_bridge.mavlink.testing import MockConfig, random_frames
@@ -20,8 +20,8 @@ from tests.gcs_bridge.mavlink.helpers import simulated, waypoints
 
 pytestmark = pytest.mark.timeout(60)
 
-#: retries for radios that lose a third of everything (the spec's 5 suit a clean link)
-LOSSY = StationConfig(transfer=TransferConfig(max_retries=20))
+#: the defaults: retry for as long as the vehicle is heard
+LOSSY = StationConfig()
 
 
 @pytest.mark.parametrize("seed", range(10))

@@ -32,7 +32,15 @@ from tests.gcs_bridge.mavlink.helpers import (
 )
 
 CONFIG = TransferConfig()
+#: a retry budget, as MAVSDK's and the MAVLink spec's (5 retries)
+BUDGET = TransferConfig(max_retries=5)
 ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
+
+
+def expire(op, clock):
+    """Let the operation's timer run out once."""
+    clock.advance(op.deadline - clock.now())
+    op.poll()
 
 
 def make_upload(items, mission_type=MissionType.MISSION, config=CONFIG):
@@ -110,47 +118,102 @@ def test_upload_rejects_invalid_input_before_sending(items, why):
     assert sender.sent == []
 
 
-def test_upload_resends_count_when_vehicle_is_silent_then_times_out():
+def test_upload_resends_count_while_vehicle_is_silent_then_gives_up_when_the_link_is_gone():
     upload, sender, clock = make_upload(waypoints(3))
     upload.start()
-    for _ in range(CONFIG.max_retries):
-        clock.advance(CONFIG.timeout_s)
-        upload.poll()
-    assert sender.types() == ["MISSION_COUNT"] * (1 + CONFIG.max_retries)
-    assert not upload.done
-    clock.advance(CONFIG.timeout_s)
-    upload.poll()
+    while not upload.done:
+        expire(upload, clock)
+    assert set(sender.types()) == {"MISSION_COUNT"}
+    assert len(sender.sent) > 5  # not a fixed count: as long as the link might be there
+    assert clock.now() >= CONFIG.link_timeout_s
     assert upload.outcome.result is Result.TIMEOUT
     assert "never requested" in upload.outcome.detail
+    assert "link lost" in upload.outcome.detail
 
 
-def test_upload_resends_items_but_gives_up_after_some_retries():
+def test_upload_keeps_retrying_while_the_vehicle_is_heard():
     upload, sender, clock = make_upload(waypoints(3))
     upload.start()
     upload.handle(request(0))
     upload.handle(request(1))
+    heartbeat = from_vehicle(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3))
+    for _ in range(100):
+        expire(upload, clock)
+        upload.handle(heartbeat)
+    assert not upload.done
+    assert upload.total_retries == 100
+
+
+def test_upload_resends_items_but_gives_up_after_a_retry_budget():
+    upload, sender, clock = make_upload(waypoints(3), config=BUDGET)
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))
     sent_before = len(sender.sent)
-    for _ in range(CONFIG.max_retries + 1):
-        clock.advance(CONFIG.item_timeout_s)
-        upload.poll()
+    for _ in range(BUDGET.max_retries + 1):
+        expire(upload, clock)
     resent = sender.sent[sent_before:]
-    assert [m.seq for m in resent] == [1] * CONFIG.max_retries
+    assert [m.seq for m in resent] == [1] * BUDGET.max_retries
     assert upload.outcome.result is Result.TIMEOUT
     assert "after item 1" in upload.outcome.detail
-    assert upload.outcome.retries == CONFIG.max_retries
+    assert upload.outcome.retries == BUDGET.max_retries
 
 
 def test_upload_progress_resets_the_retry_count():
-    upload, _, clock = make_upload(waypoints(3))
+    upload, _, clock = make_upload(waypoints(3), config=BUDGET)
     upload.start()
     for seq in range(3):
-        for _ in range(CONFIG.max_retries):
-            clock.advance(CONFIG.item_timeout_s if seq else CONFIG.timeout_s)
-            upload.poll()
+        for _ in range(BUDGET.max_retries):
+            expire(upload, clock)
         upload.handle(request(seq))
     upload.handle(ack(ACCEPTED))
     assert upload.outcome.ok
-    assert upload.outcome.retries == 3 * CONFIG.max_retries
+    assert upload.outcome.retries == 3 * BUDGET.max_retries
+
+
+def test_upload_timers_follow_the_measured_round_trip():
+    upload, _, clock = make_upload(waypoints(20))
+    upload.start()
+    assert upload.deadline - clock.now() == pytest.approx(CONFIG.timeout_s)
+    for seq in range(10):
+        clock.advance(0.3)  # a 300 ms round trip
+        upload.handle(request(seq))
+    assert upload.rtt.srtt == pytest.approx(0.3)
+    timeout = upload.deadline - clock.now()
+    assert 0.3 < timeout < 0.5
+    fast, _, fast_clock = make_upload(waypoints(20))
+    fast.start()
+    for seq in range(10):
+        fast_clock.advance(0.001)
+        fast.handle(request(seq))
+    assert fast.deadline - fast_clock.now() == pytest.approx(CONFIG.min_timeout_s)
+
+
+def test_upload_restarts_when_the_vehicle_cancels_it():
+    upload, sender, _ = make_upload(waypoints(4))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))
+    upload.handle(ack(mavlink.MAV_MISSION_OPERATION_CANCELLED))
+    assert not upload.done
+    assert sender.types()[-1] == "MISSION_COUNT"
+    serve_upload(upload, 4)
+    assert upload.outcome.ok
+    assert upload.outcome.restarts == 1
+
+
+def test_upload_restarts_when_a_live_vehicle_stops_requesting():
+    upload, sender, clock = make_upload(waypoints(4))
+    upload.start()
+    upload.handle(request(0))
+    heartbeat = from_vehicle(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3))
+    while clock.now() < CONFIG.restart_after_s + 0.5:
+        expire(upload, clock)
+        upload.handle(heartbeat)
+    assert "MISSION_COUNT" in sender.types()[2:]
+    assert upload.restarts == 1
+    serve_upload(upload, 4)
+    assert upload.outcome.ok
 
 
 def test_upload_tolerates_ardupilot_invalid_sequence_nack():
@@ -176,9 +239,8 @@ def test_upload_times_out_reporting_nacks_when_vehicle_stops_after_one():
     upload.start()
     upload.handle(request(0))
     upload.handle(ack(mavlink.MAV_MISSION_INVALID_SEQUENCE))
-    for _ in range(CONFIG.max_retries + 1):
-        clock.advance(CONFIG.item_timeout_s)
-        upload.poll()
+    while not upload.done:
+        expire(upload, clock)
     assert upload.outcome.result is Result.TIMEOUT
     assert "INVALID_SEQUENCE" in upload.outcome.detail
 
@@ -192,7 +254,6 @@ def test_upload_times_out_reporting_nacks_when_vehicle_stops_after_one():
         (mavlink.MAV_MISSION_UNSUPPORTED_FRAME, Result.UNSUPPORTED_FRAME),
         (mavlink.MAV_MISSION_INVALID_PARAM5_X, Result.INVALID_PARAM),
         (mavlink.MAV_MISSION_ERROR, Result.VEHICLE_ERROR),
-        (mavlink.MAV_MISSION_OPERATION_CANCELLED, Result.CANCELLED),
         (99, Result.VEHICLE_ERROR),
     ],
 )
@@ -224,7 +285,7 @@ def test_upload_answers_repeated_and_earlier_requests_and_ignores_out_of_range()
     upload, sender, clock = make_upload(items)
     upload.start()
     for seq in (0, 0, 1, 0, 7, 1, 2):
-        clock.advance(CONFIG.item_timeout_s / 2)
+        clock.advance(0.1)
         upload.handle(request(seq))
     assert [m.seq for m in sender.sent[1:]] == [0, 0, 1, 0, 1, 2]
     assert upload.ignored == 1
@@ -233,12 +294,12 @@ def test_upload_answers_repeated_and_earlier_requests_and_ignores_out_of_range()
 def test_upload_answers_a_duplicated_request_once():
     upload, sender, clock = make_upload(waypoints(3))
     upload.start()
-    upload.handle(request(0))
+    clock.advance(0.2)  # a 200 ms round trip
     upload.handle(request(0))
     clock.advance(0.01)
-    upload.handle(request(0))
+    upload.handle(request(0))  # asked before our item could have arrived
     assert [m.seq for m in sender.sent[1:]] == [0]
-    clock.advance(CONFIG.item_timeout_s)
+    clock.advance(0.2)
     upload.handle(request(0))
     assert [m.seq for m in sender.sent[1:]] == [0, 0]
 
@@ -265,10 +326,10 @@ def test_upload_waits_for_ack_after_last_item_and_reports_it_lost():
     upload.start()
     upload.handle(request(0))
     upload.handle(request(1))
-    for _ in range(CONFIG.max_retries + 1):
-        clock.advance(CONFIG.timeout_s)
-        upload.poll()
-    assert [m.seq for m in sender.sent[3:]] == [1] * CONFIG.max_retries
+    while not upload.done:
+        expire(upload, clock)
+    assert {m.seq for m in sender.sent[3:]} == {1}
+    assert clock.now() >= CONFIG.restart_after_s
     assert upload.outcome.result is Result.TIMEOUT
     assert upload.outcome.all_items_sent
     assert "no MISSION_ACK" in upload.outcome.detail
@@ -345,11 +406,11 @@ def test_download_of_empty_plan_acks_and_returns_nothing():
 def test_download_times_out_when_vehicle_silent():
     download, sender, clock = make_download()
     download.start()
-    for _ in range(CONFIG.max_retries + 1):
-        clock.advance(CONFIG.timeout_s)
-        download.poll()
-    assert sender.types() == ["MISSION_REQUEST_LIST"] * (1 + CONFIG.max_retries)
+    while not download.done:
+        expire(download, clock)
+    assert set(sender.types()) == {"MISSION_REQUEST_LIST"}
     assert download.outcome.result is Result.TIMEOUT
+    assert "link lost" in download.outcome.detail
     assert "never answered" in download.outcome.detail
 
 
@@ -359,8 +420,7 @@ def test_download_re_requests_lost_item_and_ignores_duplicates():
     download.start()
     download.handle(count(3))
     download.handle(item_msg(items[0]))
-    clock.advance(CONFIG.item_timeout_s)
-    download.poll()
+    expire(download, clock)
     assert [m.seq for m in sender.sent if m.get_type() == "MISSION_REQUEST_INT"] == [0, 1, 1]
     download.handle(item_msg(items[0]))  # a late duplicate
     download.handle(count(3))  # a duplicate count
@@ -379,13 +439,12 @@ def test_download_re_requests_at_once_when_vehicle_skips_ahead():
     assert [m.seq for m in sender.sent if m.get_type() == "MISSION_REQUEST_INT"] == [0, 0]
 
 
-def test_download_gives_up_after_retries_on_a_missing_item():
-    download, _, clock = make_download()
+def test_download_gives_up_after_a_retry_budget_on_a_missing_item():
+    download, _, clock = make_download(config=BUDGET)
     download.start()
     download.handle(count(3))
-    for _ in range(CONFIG.max_retries + 1):
-        clock.advance(CONFIG.item_timeout_s)
-        download.poll()
+    for _ in range(BUDGET.max_retries + 1):
+        expire(download, clock)
     assert download.outcome.result is Result.TIMEOUT
     assert "item 0 of 3" in download.outcome.detail
 
@@ -431,8 +490,7 @@ def test_clear_resends_then_times_out():
     clear = Clear(MissionType.MISSION, VEHICLE, GCS, sender, clock, TransferConfig(max_retries=2))
     clear.start()
     for _ in range(3):
-        clock.advance(CONFIG.timeout_s)
-        clear.poll()
+        expire(clear, clock)
     assert sender.types() == ["MISSION_CLEAR_ALL"] * 3
     assert clear.outcome.result is Result.TIMEOUT
 

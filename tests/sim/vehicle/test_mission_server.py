@@ -124,14 +124,19 @@ def test_missing_item_is_re_requested_after_the_item_timeout():
     assert w.last().seq == 0
 
 
-def test_silent_upload_is_abandoned_after_the_retries_and_the_old_plan_stays():
-    w = Wire(MissionServerConfig(item_timeout_s=0.25, max_retries=5))
+def test_silent_upload_is_re_requested_patiently_then_abandoned_and_the_old_plan_stays():
+    config = MissionServerConfig(item_timeout_s=0.25, stall_timeout_s=10.0)
+    w = Wire(config)
     w.upload(OLD)
     w.count(len(NEW))
     w.item(NEW[0])
-    for _ in range(6):
-        w.clock.advance(0.26)
+    start = w.clock.now()
+    while w.server.uploads:
+        w.clock.advance(w.server.next_due() - w.clock.now())
         w.server.tick()
+    assert w.clock.now() - start >= config.stall_timeout_s
+    requests = [m for m in w.sent if m.get_type() == "MISSION_REQUEST_INT" and m.seq == 1]
+    assert 5 < len(requests) <= config.stall_timeout_s / config.item_timeout_s + 1
     assert w.last().get_type() == "MISSION_ACK"
     assert w.last().type == MissionResult.OPERATION_CANCELLED
     assert w.server.finished[-1] == ("upload", 0, Result.TIMED_OUT)

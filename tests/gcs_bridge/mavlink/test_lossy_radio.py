@@ -1,0 +1,154 @@
+"""Uploads through a lossy radio: a relay process of the tests' own between two real UDP ends.
+
+The radio (``python -m sim.vehicle.radio``) drops each datagram with probability ``loss`` in
+each direction, seeded; neither end's own loss model is involved. Every upload runs with the
+ground station's defaults and is verified by downloading it back; the vehicle is the
+simulated ArduPilot or PX4 (in a thread, event-driven) or MAVSDK's MissionRawServer.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import pytest
+
+from gcs_bridge.mavlink import GroundStation, open_link, upload_and_verify
+from mission.items import MissionType
+from mission.waypoints import waypoint_mission
+from sim.vehicle import LinkConfig, VehicleConfig, create_vehicle
+from sim.vehicle.radio import radio_process
+from tests.gcs_bridge.mavlink.helpers import waypoints
+
+pytestmark = [pytest.mark.timeout(120), pytest.mark.slow]
+
+HOME = (-35.3632621, 149.1652374, 584.0)
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def _simulated_vehicle(flavour: str) -> Iterator[tuple[int, object]]:
+    port = _free_udp_port()
+    vehicle = create_vehicle(
+        f"udpin:127.0.0.1:{port}", VehicleConfig(home=HOME, flavour=flavour), LinkConfig()
+    )
+    stop = threading.Event()
+    thread = threading.Thread(target=vehicle.run, args=(stop,), daemon=True)
+    thread.start()
+    try:
+        yield port, vehicle
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+
+
+def _mission(n: int, flavour: str) -> list:
+    points = [(HOME[0] + 1e-5 * i, HOME[1] - 2e-5 * i, 20.0 + i % 7) for i in range(n - 1)]
+    return waypoint_mission(points, home=HOME, flavour=flavour)
+
+
+def _station(port: int) -> GroundStation:
+    station = GroundStation(open_link(f"udpout:127.0.0.1:{port}"))
+    station.wait_vehicle(1, timeout=30)
+    return station
+
+
+#: (items, loss, seed): every loss at both sizes, several seeds where it is cheap
+CASES = [(50, 0.1, 1), (50, 0.3, 1), (50, 0.3, 2), (50, 0.5, 1), (100, 0.1, 3), (100, 0.3, 3)]
+
+
+@pytest.mark.parametrize(("n", "loss", "seed"), CASES)
+def test_ardupilot_upload_through_a_lossy_radio_with_defaults_is_verified(n, loss, seed):
+    with (
+        _simulated_vehicle("ardupilot") as (port, vehicle),
+        radio_process(port, loss, seed=seed) as radio,
+    ):
+        station = _station(radio)
+        items = _mission(n, "ardupilot")
+        try:
+            verified = upload_and_verify(station, 1, items, MissionType.MISSION)
+        finally:
+            station.close()
+    assert verified.ok, verified.describe()
+    assert list(vehicle.server.plans[MissionType.MISSION])[1:] == items[1:]
+
+
+@pytest.mark.parametrize(("n", "loss", "seed"), [(50, 0.3, 4), (50, 0.5, 5), (100, 0.1, 6)])
+def test_px4_upload_through_a_lossy_radio_with_defaults_is_verified(n, loss, seed):
+    with (
+        _simulated_vehicle("px4") as (port, vehicle),
+        radio_process(port, loss, seed=seed) as radio,
+    ):
+        station = _station(radio)
+        items = _mission(n, "px4")
+        try:
+            verified = upload_and_verify(station, 1, items, MissionType.MISSION)
+        finally:
+            station.close()
+    assert verified.ok, verified.describe()
+    assert list(vehicle.server.plans[MissionType.MISSION]) == items
+
+
+def test_fence_upload_through_a_lossy_radio_is_verified():
+    with (
+        _simulated_vehicle("ardupilot") as (port, vehicle),
+        radio_process(port, 0.3, seed=7) as radio,
+    ):
+        station = _station(radio)
+        items = waypoints(40, MissionType.FENCE)
+        try:
+            verified = upload_and_verify(station, 1, items, MissionType.FENCE)
+        finally:
+            station.close()
+    assert verified.ok, verified.describe()
+    assert list(vehicle.server.plans[MissionType.FENCE]) == items
+
+
+def test_upload_gives_up_only_when_the_vehicle_is_gone():
+    with _simulated_vehicle("ardupilot") as (port, _vehicle), radio_process(port) as radio:
+        station = _station(radio)
+    # the vehicle and the radio are gone; the station still holds its socket
+    try:
+        verified = upload_and_verify(station, 1, _mission(10, "ardupilot"), MissionType.MISSION)
+    finally:
+        station.close()
+    assert not verified.ok
+    assert "link lost" in verified.describe()
+    assert verified.elapsed_s >= station.config.transfer.link_timeout_s
+
+
+mavsdk = pytest.importorskip("mavsdk")
+
+
+# MAVSDK's MissionRawServer abandons an incoming upload after its own few retries; the
+# station restarts it, but at 30 % loss and more that takes tens of seconds (measured:
+# 50 items at 30 %: 53 s; at 50 % it did not finish in 120 s), so only 10 % runs here.
+@pytest.mark.parametrize(("n", "loss", "seed"), [(50, 0.1, 8)])
+def test_mavsdk_mission_raw_server_receives_uploads_through_a_lossy_radio(n, loss, seed):
+    from tests.gcs_bridge.mavlink.test_mavsdk_conformance import MavsdkVehicle
+
+    vehicle = MavsdkVehicle()
+    try:
+        with radio_process(vehicle.port, loss, seed=seed) as radio:
+            station = GroundStation(open_link(f"udpout:127.0.0.1:{radio}"))
+            try:
+                station.wait_vehicle(timeout=30)
+                sysid = station.telemetry.vehicles()[0].system_id
+                items = waypoints(n)
+                verified = upload_and_verify(station, sysid, items, MissionType.MISSION)
+            finally:
+                station.close()
+        assert verified.ok, verified.describe()
+        received = []
+        while not vehicle.incoming.empty():  # a restarted upload arrives once per success
+            received = vehicle.received(timeout=1)[1]
+        assert received == items
+    finally:
+        vehicle.close()
