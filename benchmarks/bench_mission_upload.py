@@ -1,16 +1,21 @@
-"""Mission upload time on UDP loopback: our ground station against our simulated vehicle.
+"""Mission upload time over UDP: our ground station and MAVSDK against the simulated vehicle.
 
-``mission_upload_10`` and ``mission_upload_100``: seconds from ``MISSION_COUNT`` to the
-vehicle's ``MISSION_ACK`` for an ArduPilot-style mission of 10 and 100 items (home
-included) on a clean link. ``mission_upload_100_loss30``: the same 100 items with 30 % of
-frames dropped in each direction by the vehicle's link (the ground station then runs with
-20 retries, as for a lossy radio). Each figure is the median of several uploads; the time
-of one verified upload (upload, then download and compare) is an extra field. At 30 %
-loss the time is set by the spec's 250 ms item timeout: about one timeout per item.
+The vehicle (ArduPilot flavour) is event-driven: it answers each frame as it arrives, so
+these figures measure the ground stations. Loss and latency come from the radio relay
+(``sim.vehicle.radio``, its own process) between the two ends, the same for both clients.
 
-The reference is MAVSDK's ``mission_raw`` (C++ core, the same protocol) uploading the same
-missions to the same vehicle afterwards: its median time, and how many of its uploads
-succeeded (``reference_successes``: at 30 % loss they time out).
+- ``mission_upload_10``, ``mission_upload_100``: seconds from ``MISSION_COUNT`` to the final
+  ``MISSION_ACK`` for 10 and 100 items (home included) on a clean loopback link.
+- ``mission_upload_100_loss30``: 100 items, 30 % of datagrams dropped each way; defaults.
+- ``mission_upload_100_latency300``: 100 items, 300 ms one way, no loss. The protocol's
+  minimum is ``n + 1`` round trips (``MISSION_COUNT`` -> request 0, each item -> the next
+  request or the ACK): 101 x 0.6 s = 60.6 s; ``minimum_s`` and ``ratio_to_minimum`` say how
+  close we come (goal: within 1.5x).
+
+Each figure is the median of ``runs`` uploads. The reference is MAVSDK's ``mission_raw``
+(mavsdk 4.x) uploading the same missions through the same radio to the same vehicle, at
+its defaults; ``*_same_budget`` extra fields hold both at the same retry budget (ours
+limited to MAVSDK's 5 retries per step).
 """
 
 from __future__ import annotations
@@ -23,18 +28,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 from benchmarks._common import Result
-from gcs_bridge.mavlink import (
-    GroundStation,
-    StationConfig,
-    TransferConfig,
-    open_link,
-    upload_and_verify,
-)
+from gcs_bridge.mavlink import GroundStation, StationConfig, TransferConfig, open_link
 from mission.items import MissionType
 from mission.waypoints import waypoint_mission
 from sim.vehicle import LinkConfig, VehicleConfig, create_vehicle
+from sim.vehicle.radio import radio_process
 
 HOME = (39.5, -121.6, 300.0)
+#: MAVSDK's mission transfer retries per step (mavlink_mission_transfer_client)
+MAVSDK_RETRIES = 5
 
 
 def _mission(n: int, salt: int) -> list:
@@ -45,15 +47,11 @@ def _mission(n: int, salt: int) -> list:
 
 
 @contextmanager
-def _vehicle(loss: float, seed: int) -> Iterator[int]:
+def _vehicle() -> Iterator[int]:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    vehicle = create_vehicle(
-        f"udpin:127.0.0.1:{port}",
-        VehicleConfig(home=HOME, loop_hz=200.0),
-        LinkConfig(loss=loss, seed=seed),
-    )
+    vehicle = create_vehicle(f"udpin:127.0.0.1:{port}", VehicleConfig(home=HOME), LinkConfig())
     stop = threading.Event()
     thread = threading.Thread(target=vehicle.run, args=(stop,), daemon=True)
     thread.start()
@@ -64,50 +62,21 @@ def _vehicle(loss: float, seed: int) -> Iterator[int]:
         thread.join(timeout=5)
 
 
-def _measure(name: str, n: int, loss: float, runs: int, goal: float) -> Result:
-    retries = 20 if loss else TransferConfig().max_retries
-    upload_s, total_retries = [], 0
-    with _vehicle(loss, seed=n) as port:
-        station = GroundStation(
-            open_link(f"udpout:127.0.0.1:{port}"),
-            config=StationConfig(transfer=TransferConfig(max_retries=retries)),
-        )
-        station.wait_vehicle(1, timeout=20)
-        for run in range(runs):
-            start = time.perf_counter()
-            sent = station.upload(1, _mission(n, salt=run), MissionType.MISSION)
-            upload_s.append(time.perf_counter() - start)
-            if not sent.ok:
-                raise RuntimeError(f"{name}: upload failed: {sent.describe()}")
-            total_retries += sent.retries
-        start = time.perf_counter()
-        verified = upload_and_verify(station, 1, _mission(n, salt=runs), MissionType.MISSION)
-        verified_s = time.perf_counter() - start
-        station.close()
-        if not verified.ok:
-            raise RuntimeError(f"{name}: verification failed: {verified.describe()}")
-        reference = _mavsdk_uploads(port, n, runs if not loss else min(runs, 2))
-    successes = [t for t, ok in reference if ok]
-    return Result(
-        name=name,
-        unit="s",
-        samples=upload_s,
-        goal=goal,
-        reference=statistics.median(successes) if successes else None,
-        extra={
-            "items": n,
-            "loss": loss,
-            "verified_s": verified_s,
-            "mean_retries": total_retries / runs,
-            "vehicle": "sim.vehicle (ArduPilot flavour, 200 Hz loop) over UDP loopback",
-            "reference_impl": "MAVSDK mission_raw (mavsdk 4.x)",
-            "reference_successes": f"{len(successes)}/{len(reference)}",
-            "reference_s": [t for t, _ in reference],
-        },
+def _ours(port: int, n: int, runs: int, config: TransferConfig) -> list[tuple[float, bool]]:
+    station = GroundStation(
+        open_link(f"udpout:127.0.0.1:{port}"), config=StationConfig(transfer=config)
     )
+    station.wait_vehicle(1, timeout=30)
+    out = []
+    for run in range(runs):
+        start = time.perf_counter()
+        sent = station.upload(1, _mission(n, salt=run), MissionType.MISSION)
+        out.append((time.perf_counter() - start, sent.ok))
+    station.close()
+    return out
 
 
-def _mavsdk_uploads(port: int, n: int, runs: int) -> list[tuple[float, bool]]:
+def _mavsdk(port: int, n: int, runs: int) -> list[tuple[float, bool]]:
     """(seconds, succeeded) of ``runs`` MAVSDK mission_raw uploads to the vehicle at ``port``."""
     try:
         from mavsdk import ComponentType, Configuration, Mavsdk
@@ -116,7 +85,7 @@ def _mavsdk_uploads(port: int, n: int, runs: int) -> list[tuple[float, bool]]:
         return []
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     sdk.add_any_connection(f"udpout://127.0.0.1:{port}")
-    system = sdk.first_autopilot(20.0)
+    system = sdk.first_autopilot(30.0)
     if system is None:
         sdk.destroy()
         return []
@@ -142,10 +111,60 @@ def _mavsdk_uploads(port: int, n: int, runs: int) -> list[tuple[float, bool]]:
     return times
 
 
+def _median_ok(samples: list[tuple[float, bool]]) -> float | None:
+    ok = [t for t, good in samples if good]
+    return statistics.median(ok) if ok else None
+
+
+def _measure(
+    name: str, n: int, runs: int, goal: float, loss: float = 0.0, latency_s: float = 0.0
+) -> Result:
+    with _vehicle() as vport, radio_process(vport, loss, latency_s, seed=n) as port:
+        ours = _ours(port, n, runs, TransferConfig())
+        ours_budget = _ours(port, n, runs, TransferConfig(max_retries=MAVSDK_RETRIES))
+        reference = _mavsdk(port, n, runs)
+    failed = [t for t, ok in ours if not ok]
+    if failed:
+        raise RuntimeError(f"{name}: {len(failed)} of {runs} uploads failed with defaults")
+    extra = {
+        "items": n,
+        "loss": loss,
+        "latency_s_one_way": latency_s,
+        "vehicle": "sim.vehicle (ArduPilot flavour, event-driven) over UDP loopback",
+        "link": "sim.vehicle.radio relay process (loss and latency each way)",
+        "reference_impl": "MAVSDK mission_raw (mavsdk 4.x), defaults",
+        "reference_successes": f"{sum(ok for _, ok in reference)}/{len(reference)}",
+        "reference_s": [t for t, _ in reference],
+        "same_budget_retries": MAVSDK_RETRIES,
+        "ours_same_budget_median_s": _median_ok(ours_budget),
+        "ours_same_budget_successes": f"{sum(ok for _, ok in ours_budget)}/{runs}",
+        "reference_same_budget_median_s": _median_ok(reference),
+    }
+    if latency_s:
+        minimum = (n + 1) * 2 * latency_s
+        extra["minimum_s"] = minimum
+        extra["ratio_to_minimum"] = statistics.median(t for t, _ in ours) / minimum
+    return Result(
+        name=name,
+        unit="s",
+        samples=[t for t, _ in ours],
+        goal=goal,
+        reference=_median_ok(reference),
+        extra=extra,
+    )
+
+
 def run(quick: bool = False) -> list[Result]:
-    runs = 3 if quick else 7
+    runs = 3 if quick else 10
     return [
-        _measure("mission_upload_10", 10, 0.0, runs, goal=0.25),
-        _measure("mission_upload_100", 100, 0.0, runs, goal=1.0),
-        _measure("mission_upload_100_loss30", 100, 0.3, 3 if quick else 5, goal=30.0),
+        _measure("mission_upload_10", 10, runs, goal=0.25),
+        _measure("mission_upload_100", 100, runs, goal=1.0),
+        _measure("mission_upload_100_loss30", 100, runs, goal=3.0, loss=0.3),
+        _measure(
+            "mission_upload_100_latency300",
+            100,
+            3 if quick else 10,
+            goal=1.5 * 60.6,
+            latency_s=0.3,
+        ),
     ]

@@ -8,9 +8,9 @@ and messages leave through an injected sender, so the tests run without sleeping
 Behaviour (the MAVLink spec, PX4's timing):
 - ``MISSION_COUNT`` starts an upload (count 0 clears; too many items is ``NO_SPACE``); the
   vehicle requests items with ``MISSION_REQUEST_INT`` in order and re-requests patiently:
-  after twice the measured round trip to that ground station (:class:`~mission.roundtrip.RoundTrip`),
-  never sooner than ``item_timeout_s``, so the ground station's faster timer leads and a slow
-  radio is not flooded. It gives up (``OPERATION_CANCELLED``) only when no item has come
+  after twice the measured round trip to that ground station
+  (:class:`~mission.roundtrip.RoundTrip`), never sooner than ``item_timeout_s``, so the
+  ground station's faster timer leads and a slow radio is not flooded. It gives up (``OPERATION_CANCELLED``) only when no item has come
   for ``stall_timeout_s``. An item out of order is dropped and the expected one re-requested.
 - Each item is checked on arrival (``mission.check_item``) and the whole plan at the end
   (the fence geometry); an error ACK ends the transfer and the old plan stays: a plan is

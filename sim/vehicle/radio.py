@@ -8,7 +8,7 @@ Each datagram (one MAVLink frame, as pymavlink's UDP links send them) is dropped
 probability ``--loss`` in each direction, independently (two seeded generators), and the
 others are delayed by ``--latency-ms``. It knows nothing of MAVLink: it stands for the radio
 and the network, not for either end, so neither end's own loss model is involved.
-Runs until SIGTERM or SIGINT, then prints ``forwarded UP DOWN dropped UP DOWN``.
+Runs until SIGTERM or SIGINT, then prints ``forwarded UP DOWN dropped UP DOWN`` on stderr.
 """
 
 from __future__ import annotations

@@ -132,7 +132,7 @@ def test_upload_resends_count_while_vehicle_is_silent_then_gives_up_when_the_lin
 
 
 def test_upload_keeps_retrying_while_the_vehicle_is_heard():
-    upload, sender, clock = make_upload(waypoints(3))
+    upload, _, clock = make_upload(waypoints(3))
     upload.start()
     upload.handle(request(0))
     upload.handle(request(1))
