@@ -11,7 +11,8 @@ Behaviour (the MAVLink spec, PX4's timing):
   after twice the measured round trip to that ground station
   (:class:`~mission.roundtrip.RoundTrip`), never sooner than ``item_timeout_s``, so the
   ground station's faster timer leads and a slow radio is not flooded. It gives up
-  (``OPERATION_CANCELLED``) only when no item has come for ``stall_timeout_s``. An item out of order is dropped and the expected one re-requested.
+  (``OPERATION_CANCELLED``) only when no item has come for ``stall_timeout_s``. An item
+  out of order is dropped and the expected one re-requested.
 - Each item is checked on arrival (``mission.check_item``) and the whole plan at the end
   (the fence geometry); an error ACK ends the transfer and the old plan stays: a plan is
   replaced only when the new one is complete and valid (atomic upload).
