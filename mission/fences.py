@@ -22,7 +22,7 @@ from mission.errors import PlanError
 from mission.geodesy import IncidentFrame, LocalFrame
 from mission.geometry import buffer_segment, polygon_self_intersects
 from mission.items import Command, Frame, MissionItem, MissionResult, MissionType
-from mission.validation import check_item
+from mission.validation import SUPPORTED_COMMANDS, check_item
 
 __all__ = [
     "CircleFence",
@@ -176,7 +176,7 @@ class FencePlan:
         i = 0
         while i < len(items):
             item = items[i]
-            check_item(item, source=source, index=i)
+            check_item(item, source=source, index=i, commands=SUPPORTED_COMMANDS)
             if item.mission_type != MissionType.FENCE:
                 raise PlanError(
                     "not a fence item", source=source, index=i, result=MissionResult.UNSUPPORTED
@@ -195,7 +195,7 @@ class FencePlan:
                             result=MissionResult.INVALID_PARAM1,
                         )
                     for k, g in enumerate(group):
-                        check_item(g, source=source, index=i + k)
+                        check_item(g, source=source, index=i + k, commands=SUPPORTED_COMMANDS)
                     polygons.append(
                         PolygonFence(
                             tuple((g.lat_deg, g.lon_deg) for g in group),

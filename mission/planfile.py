@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from mission.errors import PlanError
 from mission.fences import CircleFence, FencePlan, PolygonFence
 from mission.items import Command, Frame, MissionItem, MissionResult, MissionType
-from mission.validation import check_item
+from mission.validation import POSITIONAL_COMMANDS, check_item
 from mission.waypoints import Flavour
 
 __all__ = ["Plan", "plan_from_json", "plan_to_json", "read_plan", "write_plan"]
@@ -131,47 +131,111 @@ class _Reader:
         return values
 
 
-def _mission_item(r: _Reader, raw: Any, seq: int, index: int) -> MissionItem:
-    kind = r.get(raw, "type", str, "mission item", index)
-    if kind != "SimpleItem":
-        r.fail(
-            f"item type '{kind}' is not supported (only SimpleItem)",
-            index,
-            MissionResult.UNSUPPORTED,
-        )
-    command = r.get(raw, "command", int, "mission item", index)
-    frame = r.get(raw, "frame", int, "mission item", index)
-    params = r.get(raw, "params", list, "mission item", index)
+def _params(r: _Reader, raw: Any, index: int) -> list[float]:
+    """The 7 parameters of an item in any of QGC's item formats (null -> NaN)."""
+    if "params" in raw:
+        params = r.get(raw, "params", list, "mission item", index)
+        if "coordinate" in raw:  # the older format: params[4] and coordinate [lat, lon, alt]
+            coordinate = r.get(raw, "coordinate", list, "mission item", index)
+            if len(params) != 4 or len(coordinate) != 3:
+                r.fail("an item with 'coordinate' needs 4 params and 3 coordinates", index)
+            params = [*params, *coordinate]
+    elif "coordinate" in raw:  # version 1: param1..param4 and coordinate
+        keys = ("param1", "param2", "param3", "param4")
+        params = [raw.get(k, 0.0) for k in keys] + r.get(raw, "coordinate", list, "item", index)
+    else:
+        r.fail("mission item has no 'params'", index)
     if len(params) != 7:
         r.fail(f"params has {len(params)} values, 7 expected", index)
-    p = [r.number(v, f"param{k + 1}", index, allow_null=True) for k, v in enumerate(params)]
-    for k in (4, 5, 6):
-        if math.isnan(p[k]):
-            r.fail(
-                f"param{k + 1} ({('latitude', 'longitude', 'altitude')[k - 4]}) is NaN or null",
-                index,
-            )
-    if not (-90.0 <= p[4] <= 90.0):
-        r.fail(f"latitude {p[4]} is outside [-90, 90]", index, MissionResult.INVALID_PARAM5_X)
-    if not (-180.0 <= p[5] <= 180.0):
-        r.fail(f"longitude {p[5]} is outside [-180, 180]", index, MissionResult.INVALID_PARAM6_Y)
-    auto = raw.get("autoContinue", True)
+    return [r.number(v, f"param{k + 1}", index, allow_null=True) for k, v in enumerate(params)]
+
+
+def _mission_item(r: _Reader, raw: Any, seq: int, index: int) -> MissionItem:
+    """One SimpleItem (any MAV_CMD: the vehicle decides what it supports)."""
+    command = r.get(raw, "command", int, "mission item", index)
+    frame = r.get(raw, "frame", int, "mission item", index)
+    p = _params(r, raw, index)
+    lat, lon = p[4], p[5]
+    if command in POSITIONAL_COMMANDS:
+        for k in (4, 5):
+            if math.isnan(p[k]):
+                what = ("latitude", "longitude")[k - 4]
+                r.fail(f"param{k + 1} ({what}) of command {command} is NaN or null", index)
+    else:  # QGC writes null where a command has no position; the wire carries 0
+        lat, lon = (0.0 if math.isnan(v) else v for v in (lat, lon))
+    if not (-90.0 <= lat <= 90.0):
+        r.fail(f"latitude {lat} is outside [-90, 90]", index, MissionResult.INVALID_PARAM5_X)
+    if not (-180.0 <= lon <= 180.0):
+        r.fail(f"longitude {lon} is outside [-180, 180]", index, MissionResult.INVALID_PARAM6_Y)
+    x = round(lat * 1e7) if command in POSITIONAL_COMMANDS or frame != Frame.MISSION else int(lat)
+    y = round(lon * 1e7) if command in POSITIONAL_COMMANDS or frame != Frame.MISSION else int(lon)
     item = MissionItem(
         seq=seq,
         command=command,
         frame=frame,
         current=int(seq == 0),
-        autocontinue=int(bool(auto)),
+        autocontinue=int(bool(raw.get("autoContinue", True))),
         param1=p[0],
         param2=p[1],
         param3=p[2],
         param4=p[3],
-        x=round(p[4] * 1e7),
-        y=round(p[5] * 1e7),
+        x=x,
+        y=y,
         z=p[6],
     )
     check_item(item, source=r.source, index=index)
     return item
+
+
+#: complex items QGroundControl stores without their mission items, which it regenerates
+_GENERATED = {
+    "StructureScan": "QGroundControl stores a structure scan without its items and "
+    "regenerates them from the polygon, layers and camera; open and save it in "
+    "QGroundControl as a survey, or export its mission as WPL",
+    "fwLandingPattern": "QGroundControl generates a fixed-wing landing pattern's items; "
+    "it is not stored in the file",
+    "vtolLandingPattern": "QGroundControl generates a VTOL landing pattern's items; "
+    "it is not stored in the file",
+}
+_TRANSECT = ("survey", "CorridorScan")
+
+
+def _items(r: _Reader, raws: Any, first_seq: int) -> list[MissionItem]:
+    """The wire items of ``mission.items``, complex items flattened as QGC uploads them."""
+    out: list[MissionItem] = []
+    for index, raw in enumerate(raws):
+        kind = r.get(raw, "type", str, "mission item", index)
+        if kind in ("SimpleItem", "missionItem"):
+            out.append(_mission_item(r, raw, first_seq + len(out), index))
+            continue
+        if kind != "ComplexItem":
+            r.fail(f"item type {kind!r} is unknown (SimpleItem or ComplexItem)", index,
+                   MissionResult.UNSUPPORTED)  # fmt: skip
+        complex_type = r.get(raw, "complexItemType", str, "ComplexItem", index)
+        if complex_type in _GENERATED:
+            r.fail(f"ComplexItem {complex_type!r}: {_GENERATED[complex_type]}", index,
+                   MissionResult.UNSUPPORTED)  # fmt: skip
+        if complex_type not in _TRANSECT:
+            r.fail(f"ComplexItem {complex_type!r} is unknown (survey, CorridorScan)", index,
+                   MissionResult.UNSUPPORTED)  # fmt: skip
+        transect = r.get(raw, "TransectStyleComplexItem", dict, f"{complex_type}", index)
+        inner = r.get(transect, "Items", list, f"{complex_type}.TransectStyleComplexItem", index)
+        if not inner:
+            r.fail(f"ComplexItem {complex_type!r} has no stored items (TransectStyleComplexItem"
+                   ".Items is empty: open and save it in QGroundControl)", index)  # fmt: skip
+        for raw_inner in inner:
+            if r.get(raw_inner, "type", str, f"{complex_type} item", index) != "SimpleItem":
+                r.fail(f"ComplexItem {complex_type!r} holds a non-SimpleItem", index)
+            out.append(_mission_item(r, raw_inner, first_seq + len(out), index))
+    return out
+
+
+def _version(r: _Reader, obj: Any, where: str, known: tuple[int, ...]) -> int:
+    version = r.get(obj, "version", int, where)
+    if version not in known:
+        r.fail(f"{where} version {version} is not supported (known: "
+               f"{', '.join(map(str, known))})")  # fmt: skip
+    return version
 
 
 def plan_from_json(text: str, *, source: str = "<plan>") -> Plan:
@@ -183,9 +247,13 @@ def plan_from_json(text: str, *, source: str = "<plan>") -> Plan:
         raise PlanError(
             f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}", source=source
         ) from None
+    except RecursionError:
+        raise PlanError("not a plan: JSON nested too deeply", source=source) from None
     if r.get(doc, "fileType", str, "the file") != "Plan":
         r.fail("fileType is not 'Plan'")
+    _version(r, doc, "the plan file", (1,))
     mission = r.get(doc, "mission", dict, "the file")
+    _version(r, mission, "mission", (2,))
     firmware = mission.get("firmwareType", _FIRMWARE["ardupilot"])
     flavour: Flavour = "px4" if firmware == _FIRMWARE["px4"] else "ardupilot"
     home_raw = r.get(mission, "plannedHomePosition", list, "mission")
@@ -203,10 +271,13 @@ def plan_from_json(text: str, *, source: str = "<plan>") -> Plan:
                 z=home[2],
             )
         )
-    for index, raw in enumerate(r.get(mission, "items", list, "mission")):
-        items.append(_mission_item(r, raw, len(items), index))
+    items += _items(r, r.get(mission, "items", list, "mission"), len(items))
+    if items:
+        items[0] = replace(items[0], current=1)
     fence = _read_fence(r, doc.get("geoFence", {}))
     rally_doc = doc.get("rallyPoints", {})
+    if rally_doc:
+        _version(r, rally_doc, "rallyPoints", (2,))
     rally = tuple(
         r.latlon(pt, f"rally point {k}", None, n=3)  # type: ignore[misc]
         for k, pt in enumerate(r.get(rally_doc, "points", list, "rallyPoints") if rally_doc else [])
@@ -225,6 +296,8 @@ def plan_from_json(text: str, *, source: str = "<plan>") -> Plan:
 def _read_fence(r: _Reader, geo: Any) -> FencePlan:
     if not geo:
         return FencePlan()
+    if _version(r, geo, "geoFence", (1, 2)) == 1:
+        return _read_fence_v1(r, geo)
     polygons = []
     for k, raw in enumerate(r.get(geo, "polygons", list, "geoFence") if "polygons" in geo else []):
         inclusion = r.get(raw, "inclusion", bool, f"geoFence polygon {k}")
@@ -259,7 +332,28 @@ def _read_fence(r: _Reader, geo: Any) -> FencePlan:
     return FencePlan(tuple(polygons), tuple(circles), return_point)  # type: ignore[arg-type]
 
 
-def _params(item: MissionItem) -> list[float | None]:
+def _read_fence_v1(r: _Reader, geo: Any) -> FencePlan:
+    """QGC's version 1 fence: one inclusion ``polygon`` (ArduPilot's polygon fence)."""
+    known = {"version", "polygon", "parameters", "fileType", "breachReturn"}
+    unknown = sorted(set(geo) - known) if isinstance(geo, dict) else []
+    if unknown:
+        r.fail(f"geoFence version 1 has fields this reader does not know: {', '.join(unknown)}")
+    vertices = geo.get("polygon", [])
+    if not isinstance(vertices, list):
+        r.fail("geoFence.polygon is not a list")
+    pts = [r.latlon(v, f"geoFence polygon vertex {j}", None) for j, v in enumerate(vertices)]
+    polygons = []
+    if pts:
+        try:
+            polygons.append(PolygonFence(tuple(pts), inclusion=True))  # type: ignore[arg-type]
+        except PlanError as exc:
+            r.fail(f"geoFence polygon: {exc.reason}", None, exc.result)
+    ret = geo.get("breachReturn")
+    return_point = r.latlon(ret, "breachReturn", None, n=3) if ret else None
+    return FencePlan(tuple(polygons), (), return_point)  # type: ignore[arg-type]
+
+
+def _item_params(item: MissionItem) -> list[float | None]:
     values = [
         item.param1,
         item.param2,
@@ -296,7 +390,7 @@ def plan_to_json(plan: Plan) -> str:
                     "type": "SimpleItem",
                     "command": int(i.command),
                     "frame": int(i.frame),
-                    "params": _params(i),
+                    "params": _item_params(i),
                     "autoContinue": bool(i.autocontinue),
                     "doJumpId": k + 1,
                 }

@@ -1,7 +1,11 @@
 """Checks of single mission items, shared by the plan-file readers and the vehicle.
 
 :func:`check_item` raises :class:`~mission.errors.PlanError` with the ``MAV_MISSION_RESULT``
-code a vehicle sends back for that item, so files and uploads are judged by one rule.
+code a vehicle sends back for that item, so files and uploads are judged by one rule. It
+checks what any MAVLink vehicle would (a known frame, finite parameters, coordinates in
+range); which commands a store accepts is the vehicle's business, so a reader passes any
+``MAV_CMD`` through and only the simulated vehicle checks ``SUPPORTED_COMMANDS``
+(``check_item(..., commands=SUPPORTED_COMMANDS)``).
 """
 
 from __future__ import annotations
@@ -11,22 +15,33 @@ import math
 from mission.errors import PlanError
 from mission.items import NAV_LOITER_TIME, Command, Frame, MissionItem, MissionResult, MissionType
 
-__all__ = ["POSITIONAL_COMMANDS", "SUPPORTED_COMMANDS", "check_item", "check_items"]
+__all__ = [
+    "ARDUPILOT_MISSION_COMMANDS",
+    "GLOBAL_FRAMES",
+    "POSITIONAL_COMMANDS",
+    "SUPPORTED_COMMANDS",
+    "check_item",
+    "check_items",
+]
 
-#: Commands each plan store accepts.
+#: The mission commands ArduPilot Copter stores (``AP_Mission::mavlink_int_to_mission_cmd``,
+#: ArduPilot/ardupilot ``libraries/AP_Mission/AP_Mission.cpp``); it refuses others with
+#: ``MAV_MISSION_UNSUPPORTED``.
+ARDUPILOT_MISSION_COMMANDS = frozenset(
+    {
+        16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 83, 84, 85, 92, 93, 94,  # NAV_*
+        112, 113, 114, 115,  # CONDITION_DELAY, _CHANGE_ALT, _DISTANCE, _YAW
+        176, 177, 178, 179, 181, 182, 183, 184, 188, 189, 191,  # DO_SET_MODE .. DO_GO_AROUND
+        195, 197, 201, 202, 203, 205, 206, 207, 208, 210, 211, 212, 214, 215, 216, 217,
+        218, 222, 223,  # DO_SET_ROI_LOCATION .. DO_ENGINE_CONTROL
+        530, 531, 532, 1000, 2000, 2001, 2500, 2501,  # camera, gimbal, image and video
+        42600, 42702, 42703,  # DO_WINCH, NAV_SCRIPT_TIME, NAV_ATTITUDE_TIME
+    }
+)  # fmt: skip
+
+#: Commands each plan store of the simulated vehicle accepts.
 SUPPORTED_COMMANDS: dict[MissionType, frozenset[int]] = {
-    MissionType.MISSION: frozenset(
-        {
-            Command.NAV_WAYPOINT,
-            Command.NAV_LOITER_UNLIM,
-            NAV_LOITER_TIME,
-            Command.NAV_RETURN_TO_LAUNCH,
-            Command.NAV_LAND,
-            Command.NAV_TAKEOFF,
-            Command.DO_CHANGE_SPEED,
-            Command.DO_FENCE_ENABLE,
-        }
-    ),
+    MissionType.MISSION: ARDUPILOT_MISSION_COMMANDS,
     MissionType.FENCE: frozenset(
         {
             Command.NAV_FENCE_RETURN_POINT,
@@ -47,18 +62,34 @@ POSITIONAL_COMMANDS = frozenset(
         NAV_LOITER_TIME,
         Command.NAV_LAND,
         Command.NAV_TAKEOFF,
+        18, 31, 82, 84, 85, 94,  # LOITER_TURNS, LOITER_TO_ALT, SPLINE_WAYPOINT, VTOL_*, PAYLOAD
+        195, 201,  # DO_SET_ROI_LOCATION, DO_SET_ROI
         *SUPPORTED_COMMANDS[MissionType.FENCE],
         Command.NAV_RALLY_POINT,
     }
-)
+)  # fmt: skip
 
-_GLOBAL_FRAMES = frozenset(
-    {Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT}
-)
+#: MAV_FRAME values that place a position on the globe: GLOBAL (AMSL), GLOBAL_RELATIVE_ALT,
+#: GLOBAL_INT, GLOBAL_RELATIVE_ALT_INT, GLOBAL_TERRAIN_ALT (10) and GLOBAL_TERRAIN_ALT_INT (11)
+GLOBAL_FRAMES = frozenset(
+    {Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT,
+     10, 11}
+)  # fmt: skip
+#: frames a command without a position may carry (MAV_FRAME_MISSION is the proper one)
+_ANY_FRAMES = GLOBAL_FRAMES | {Frame.MISSION, 1, 7, 8, 9}
 
 
-def check_item(item: MissionItem, *, source: str = "<items>", index: int | None = None) -> None:
-    """Raise :class:`PlanError` if ``item`` is not one this project can fly or fence with."""
+def check_item(
+    item: MissionItem,
+    *,
+    source: str = "<items>",
+    index: int | None = None,
+    commands: dict[MissionType, frozenset[int]] | None = None,
+) -> None:
+    """Raise :class:`PlanError` if ``item`` is not a well-formed item of its store.
+
+    ``commands``: also refuse commands outside these sets (``UNSUPPORTED``), as a vehicle does.
+    """
     idx = item.seq if index is None else index
 
     def fail(reason: str, result: MissionResult) -> None:
@@ -68,15 +99,21 @@ def check_item(item: MissionItem, *, source: str = "<items>", index: int | None 
         mission_type = MissionType(item.mission_type)
     except ValueError:
         fail(f"unknown mission_type {item.mission_type}", MissionResult.UNSUPPORTED)
-    if item.command not in SUPPORTED_COMMANDS[mission_type]:
+    if item.command <= 0 or item.command > 0xFFFF:
+        fail(f"command {item.command} is not a MAV_CMD", MissionResult.UNSUPPORTED)
+    if commands is not None and item.command not in commands[mission_type]:
         fail(
             f"command {item.command} is not supported in a {mission_type.name.lower()} plan",
             MissionResult.UNSUPPORTED,
         )
     positional = item.command in POSITIONAL_COMMANDS
-    if positional and item.frame not in _GLOBAL_FRAMES:
-        fail(f"frame {item.frame} is not a global frame", MissionResult.UNSUPPORTED_FRAME)
-    if not positional and item.frame not in _GLOBAL_FRAMES | {Frame.MISSION}:
+    if positional and item.frame not in GLOBAL_FRAMES:
+        fail(
+            f"frame {item.frame} does not place command {item.command} on the globe "
+            "(expected one of 0, 3, 5, 6, 10, 11)",
+            MissionResult.UNSUPPORTED_FRAME,
+        )
+    if not positional and item.frame not in _ANY_FRAMES:
         fail(f"frame {item.frame} is not supported", MissionResult.UNSUPPORTED_FRAME)
     for k, value in enumerate((item.param1, item.param2, item.param3, item.param4), start=1):
         if math.isinf(value):
@@ -95,7 +132,10 @@ def check_item(item: MissionItem, *, source: str = "<items>", index: int | None 
 
 
 def check_items(
-    items: list[MissionItem] | tuple[MissionItem, ...], *, source: str = "<items>"
+    items: list[MissionItem] | tuple[MissionItem, ...],
+    *,
+    source: str = "<items>",
+    commands: dict[MissionType, frozenset[int]] | None = None,
 ) -> None:
     """Check every item and that ``seq`` runs 0, 1, 2, ... in order."""
     for index, item in enumerate(items):
@@ -106,4 +146,4 @@ def check_items(
                 index=index,
                 result=MissionResult.INVALID_SEQUENCE,
             )
-        check_item(item, source=source, index=index)
+        check_item(item, source=source, index=index, commands=commands)

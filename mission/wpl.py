@@ -1,8 +1,16 @@
 """QGC WPL 110 waypoint files (the text format of QGroundControl, MAVProxy and Mission Planner).
 
-One header line ``QGC WPL 110``, then one tab-separated line per item:
+One header line ``QGC WPL 110``, then one line per item:
 ``INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT AUTOCONTINUE``; for ArduPilot line 0
 is home. Items are the mission's wire items, read and written losslessly.
+
+Read as pymavlink's ``MAVWPLoader`` reads (what MAVProxy and Mission Planner files are):
+fields split on any whitespace, blank lines and lines starting with ``#`` skipped, CRLF
+accepted; errors name the line of the file. Any ``MAV_CMD`` passes (the vehicle decides).
+:func:`wpl_plan` makes a :class:`~mission.planfile.Plan` of a file: a file whose first
+item is not a home line (index 0, ``NAV_WAYPOINT`` in the absolute ``GLOBAL`` frame, as
+Mission Planner and MAVProxy write it) gets a home item in front, so its first item is
+not taken for home by an ArduPilot vehicle.
 """
 
 from __future__ import annotations
@@ -11,47 +19,74 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from mission.errors import PlanError
-from mission.items import MissionItem, MissionResult
-from mission.validation import check_item
+from dataclasses import replace
 
-__all__ = ["read_wpl", "wpl_from_text", "wpl_to_text", "write_wpl"]
+from mission.errors import PlanError
+from mission.items import Command, MissionItem, MissionResult
+from mission.planfile import Plan
+from mission.validation import POSITIONAL_COMMANDS, check_item
+
+__all__ = [
+    "has_home_line",
+    "is_wpl",
+    "read_wpl",
+    "wpl_from_text",
+    "wpl_plan",
+    "wpl_to_text",
+    "write_wpl",
+]
 
 HEADER = "QGC WPL 110"
+_DO_JUMP = 177
+
+
+def is_wpl(text: str) -> bool:
+    """Whether ``text`` is a WPL file (by content: its first line)."""
+    return text.lstrip("\ufeff").lstrip().startswith("QGC WPL")
+
+
+def _lines(text: str, source: str) -> list[tuple[int, str]]:
+    """(line number, line) of the item lines, header checked, comments and blanks skipped."""
+    numbered = [(n, ln.strip()) for n, ln in enumerate(text.lstrip("\ufeff").splitlines(), 1)]
+    numbered = [(n, ln) for n, ln in numbered if ln and not ln.startswith("#")]
+    if not numbered or numbered[0][1] != HEADER:
+        version = numbered[0][1] if numbered and numbered[0][1].startswith("QGC WPL") else None
+        if version is not None:
+            raise PlanError(f"'{version}' is not supported (only '{HEADER}')", source=source)
+        raise PlanError(f"the first line is not '{HEADER}'", source=source)
+    return numbered[1:]
 
 
 def wpl_from_text(text: str, *, source: str = "<wpl>") -> list[MissionItem]:
-    """Parse and validate the text of a WPL file; errors name the line (as item index)."""
-    lines = [ln for ln in text.splitlines() if ln.strip()]
-    if not lines or lines[0].strip() != HEADER:
-        raise PlanError(f"the first line is not '{HEADER}'", source=source)
+    """Parse and validate the text of a WPL file; errors name the line of the file."""
     items: list[MissionItem] = []
-    for index, line in enumerate(lines[1:]):
-        fields = line.split("\t") if "\t" in line else line.split()
+    for index, (number, line) in enumerate(_lines(text, source)):
+        where = f"{source}: line {number}"
+        fields = line.split()
         if len(fields) != 12:
             raise PlanError(
-                f"{len(fields)} fields where 12 were expected", source=source, index=index
+                f"{len(fields)} fields where 12 were expected", source=where, index=index
             )
         try:
             seq, current, frame, command = (int(f) for f in fields[:4])
             p1, p2, p3, p4, lat, lon, alt = (float(f) for f in fields[4:11])
             auto = int(fields[11])
         except ValueError as exc:
-            raise PlanError(f"malformed number: {exc}", source=source, index=index) from None
+            raise PlanError(f"malformed number: {exc}", source=where, index=index) from None
         if seq != index:
             raise PlanError(
                 f"index {seq} where {index} was expected",
-                source=source,
+                source=where,
                 index=index,
                 result=MissionResult.INVALID_SEQUENCE,
             )
         for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt)):
             if not math.isfinite(v):
-                raise PlanError(f"{name} is not a finite number", source=source, index=index)
+                raise PlanError(f"{name} is not a finite number", source=where, index=index)
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
             raise PlanError(
                 f"coordinates ({lat}, {lon}) out of range",
-                source=source,
+                source=where,
                 index=index,
                 result=MissionResult.INVALID_PARAM5_X,
             )
@@ -69,9 +104,31 @@ def wpl_from_text(text: str, *, source: str = "<wpl>") -> list[MissionItem]:
             y=round(lon * 1e7),
             z=alt,
         )
-        check_item(item, source=source, index=index)
+        check_item(item, source=where, index=index)
         items.append(item)
     return items
+
+
+def _shifted(item: MissionItem) -> MissionItem:
+    """``item`` one place later (a DO_JUMP's target moves with it)."""
+    jump = item.param1 + 1 if item.command == _DO_JUMP else item.param1
+    return replace(item, seq=item.seq + 1, current=0, param1=jump)
+
+
+def has_home_line(items: Sequence[MissionItem]) -> bool:
+    """Whether item 0 is a home line as Mission Planner and MAVProxy write it."""
+    return bool(items) and items[0].command == Command.NAV_WAYPOINT and items[0].frame == 0
+
+
+def wpl_plan(text: str, *, source: str = "<wpl>") -> Plan:
+    """A plan (ArduPilot layout: item 0 is home) of the text of a WPL file."""
+    items = wpl_from_text(text, source=source)
+    if items and not has_home_line(items):
+        first = next((i for i in items if i.command in POSITIONAL_COMMANDS and (i.x or i.y)), None)
+        home = MissionItem(seq=0, command=Command.NAV_WAYPOINT, frame=0, current=1,
+                           x=first.x if first else 0, y=first.y if first else 0)  # fmt: skip
+        items = [home, *(_shifted(i) for i in items)]
+    return Plan(mission=tuple(items))
 
 
 def wpl_to_text(items: Sequence[MissionItem]) -> str:

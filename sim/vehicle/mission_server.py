@@ -38,6 +38,7 @@ from mission import (
 )
 from mission.clock import Clock
 from mission.roundtrip import RoundTrip
+from mission.validation import SUPPORTED_COMMANDS
 from mission.wire import item_from_message, item_message
 from sim.vehicle.link import Sender, mavlink
 
@@ -115,7 +116,9 @@ def validate_plan(mission_type: MissionType, items: list[MissionItem]) -> None:
     if mission_type == MissionType.FENCE:
         FencePlan.from_items(items, source="fence upload")
     else:
-        check_items(items, source=f"{mission_type.name.lower()} upload")
+        check_items(
+            items, source=f"{mission_type.name.lower()} upload", commands=SUPPORTED_COMMANDS
+        )
 
 
 class MissionServer:
@@ -238,7 +241,9 @@ class MissionServer:
             return
         try:
             item = item_from_message(msg)
-            check_item(item, source=f"{mission_type.name.lower()} upload")
+            check_item(
+                item, source=f"{mission_type.name.lower()} upload", commands=SUPPORTED_COMMANDS
+            )
         except (PlanError, ValueError, OverflowError) as exc:
             self._finish_upload(up, Result.REJECTED, getattr(exc, "result", MissionResult.INVALID))
             return

@@ -4,6 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from mission.validation import SUPPORTED_COMMANDS, check_item
+
 from mission import (
     FencePlan,
     IncidentFrame,
@@ -87,9 +89,13 @@ BROKEN = {
     "longitude_out_of_range.plan": ("item 2", "longitude -200.0 is outside"),
     "fence_two_vertices.plan": ("geoFence polygon 0", "at least 3 vertices"),
     "fence_self_intersecting.plan": ("geoFence polygon 1", "intersects itself"),
-    "unsupported_command.plan": ("item 1", "command 31000 is not supported"),
     "complex_item.plan": ("item 0", "ComplexItem"),
-    "unsupported_frame.plan": ("item 1", "frame 1"),
+    "qgc_structure_scan.plan": ("item 1", "ComplexItem 'StructureScan'"),
+    "unknown_item_type.plan": ("item 0", "item type 'WaypointList' is unknown"),
+    "unknown_mission_version.plan": ("", "mission version 3 is not supported"),
+    "unknown_fence_version.plan": ("", "geoFence version 7 is not supported"),
+    "deeply_nested.plan": ("", "nested too deeply"),
+    "unsupported_frame.plan": ("item 1", "frame 1 does not place command 16 on the globe"),
     "six_params.plan": ("item 1", "7 expected"),
     "no_home.plan": ("", "plannedHomePosition"),
     "wrong_file_type.plan": ("", "fileType"),
@@ -97,11 +103,12 @@ BROKEN = {
     "truncated.plan": ("", "not valid JSON"),
     "not_json.plan": ("", "not valid JSON"),
     "wpl_bad_header.waypoints": ("", "QGC WPL 110"),
-    "wpl_nan_latitude.waypoints": ("item 1", "latitude is not a finite number"),
-    "wpl_missing_field.waypoints": ("item 1", "11 fields"),
-    "wpl_bad_index.waypoints": ("item 1", "index 7"),
-    "wpl_unsupported_command.waypoints": ("item 1", "command 31000"),
+    "wpl_nan_latitude.waypoints": ("line 3: item 1", "latitude is not a finite number"),
+    "wpl_missing_field.waypoints": ("line 3: item 1", "11 fields"),
+    "wpl_bad_index.waypoints": ("line 3: item 1", "index 7"),
 }
+#: files in the shapes real tools write (read and uploaded in test_real_world_files)
+REAL_WORLD = ("good.", "qgc_", "mp_", "pymavlink_")
 
 
 @pytest.mark.parametrize("name", sorted(BROKEN))
@@ -118,7 +125,7 @@ def test_broken_file_gives_plan_error_naming_file_item_and_problem(name):
 
 
 def test_every_broken_file_in_the_data_folder_is_tested():
-    on_disk = {p.name for p in DATA.iterdir() if not p.name.startswith("good.")}
+    on_disk = {p.name for p in DATA.iterdir() if not p.name.startswith(REAL_WORLD)}
     assert on_disk == set(BROKEN)
 
 
@@ -127,7 +134,10 @@ def test_missing_file_is_a_plan_error(tmp_path):
         read_plan(tmp_path / "nope.plan")
 
 
-def test_unsupported_command_carries_the_mission_result_code():
+def test_any_command_passes_the_reader_and_the_vehicle_check_carries_the_result_code():
+    plan = read_plan(DATA / "qgc_any_command.plan")
+    odd = next(i for i in plan.mission if i.command == 31000)
     with pytest.raises(PlanError) as info:
-        read_plan(DATA / "unsupported_command.plan")
+        check_item(odd, commands=SUPPORTED_COMMANDS)
     assert info.value.result == MissionResult.UNSUPPORTED
+    assert any(i.command == 31000 for i in read_wpl(DATA / "mp_any_command.waypoints"))
