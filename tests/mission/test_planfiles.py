@@ -4,8 +4,6 @@ from pathlib import Path
 
 import pytest
 
-from mission.validation import SUPPORTED_COMMANDS, check_item
-
 from mission import (
     FencePlan,
     IncidentFrame,
@@ -21,6 +19,7 @@ from mission import (
 )
 from mission.fences import CircleFence
 from mission.items import MissionResult
+from mission.validation import SUPPORTED_COMMANDS, check_item
 
 DATA = Path(__file__).parent / "data"
 INCIDENT = IncidentFrame(39.5, -121.6, 300.0)
@@ -90,7 +89,7 @@ BROKEN = {
     "fence_two_vertices.plan": ("geoFence polygon 0", "at least 3 vertices"),
     "fence_self_intersecting.plan": ("geoFence polygon 1", "intersects itself"),
     "complex_item.plan": ("item 0", "ComplexItem"),
-    "qgc_structure_scan.plan": ("item 1", "ComplexItem 'StructureScan'"),
+    "structure_scan.plan": ("item 1", "ComplexItem 'StructureScan'"),
     "unknown_item_type.plan": ("item 0", "item type 'WaypointList' is unknown"),
     "unknown_mission_version.plan": ("", "mission version 3 is not supported"),
     "unknown_fence_version.plan": ("", "geoFence version 7 is not supported"),
