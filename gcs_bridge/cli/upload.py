@@ -1,4 +1,7 @@
-"""``wildfire-gcs upload``: a QGroundControl plan's mission and fence to a vehicle, verified.
+"""``wildfire-gcs upload``: a mission file's mission and fence to a vehicle, verified.
+
+The file is a QGroundControl ``.plan`` or a WPL 110 file (QGroundControl, MAVProxy, Mission
+Planner), told apart by content (:func:`mission.files.read_mission_file`).
 
 The mission and the fence are both made to match the plan (an empty one clears the
 vehicle's store); rally points are uploaded when the plan has some. Every upload is
@@ -27,15 +30,18 @@ from gcs_bridge.mavlink import (
 )
 from gcs_bridge.mavlink._wire import mavlink
 from mission.errors import PlanError
+from mission.files import read_mission_file
 from mission.items import MissionItem, MissionType
-from mission.planfile import Plan, read_plan
+from mission.planfile import Plan
 
 __all__ = ["register", "upload"]
 
 
 def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None:
     p = sub.add_parser(name, help=help_text, description=help_text)
-    p.add_argument("plan", type=Path, metavar="PLAN.plan", help="a QGroundControl plan file")
+    p.add_argument(
+        "plan", type=Path, metavar="PLAN", help="a QGroundControl .plan or a WPL 110 file"
+    )
     p.add_argument(
         "--mavlink",
         required=True,
@@ -53,8 +59,9 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
         help="seconds to wait for the vehicle's heartbeat (default 10)",
     )  # fmt: skip
     p.add_argument(
-        "--retries", type=int, default=TransferConfig().max_retries,
-        help="retries per transfer step (default 5, the MAVLink spec's; more for lossy radios)",
+        "--retries", type=int, default=None,
+        help="a retry budget per transfer step (default: none; a transfer gives up when the "
+        "vehicle has been silent for 5 s)",
     )  # fmt: skip
     p.add_argument("--tlog", type=Path, default=None, help="record the link to this tlog file")
     p.set_defaults(handler=_handle)
@@ -62,12 +69,12 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
 
 def _handle(args: argparse.Namespace) -> int:
     try:
-        plan = read_plan(args.plan)
+        plan = read_mission_file(args.plan)
     except PlanError as exc:
         raise CliError(str(exc)) from None
     if args.sysid is not None and not 1 <= args.sysid <= 255:
         raise CliError(f"--sysid must be 1..255, not {args.sysid}")
-    if args.timeout <= 0 or args.retries < 0:
+    if args.timeout <= 0 or (args.retries is not None and args.retries < 0):
         raise CliError("--timeout must be positive and --retries not negative")
     signing = None
     if args.signing_key is not None:
@@ -101,6 +108,9 @@ def upload(
     if plan.flavour == "ardupilot" and not vehicle.is_ardupilot and plan.mission:
         print("note: an ArduPilot plan (item 0 is home) going to a non-ArduPilot vehicle",
               file=sys.stderr)  # fmt: skip
+    if plan.flavour == "px4" and vehicle.is_ardupilot and plan.mission:
+        print("note: a PX4 plan (no home item) going to an ArduPilot vehicle, which takes "
+              "its first item for home", file=sys.stderr)  # fmt: skip
     stores: list[tuple[str, MissionType, list[MissionItem]]] = [
         ("mission", MissionType.MISSION, list(plan.mission)),
         ("fence", MissionType.FENCE, plan.fence_items()),
@@ -111,7 +121,8 @@ def upload(
         verified = upload_and_verify(station, vehicle.system_id, items, mission_type)
         if not verified.ok:
             raise CliError(f"{label}: {verified.describe()}", status=1)
-        what = f"{len(items)} items uploaded and verified" if items else "cleared and verified"
+        noun = "item" if len(items) == 1 else "items"
+        what = f"{len(items)} {noun} uploaded and verified" if items else "cleared and verified"
         retries = verified.upload.retries + (verified.download.retries if verified.download else 0)
         print(f"{label}: {what} ({verified.elapsed_s:.2f} s, {retries} retries)")
     return 0

@@ -16,6 +16,10 @@ _URL = re.compile(r"^(udpin|udpout|udp|udpbcast|tcp|tcpin):[^:\s]+:(\d{1,5})$|^/
 
 def register(subparsers: argparse._SubParsersAction, name: str, help_text: str) -> None:
     p = subparsers.add_parser(name, help=help_text, description=f"{help_text.capitalize()}.")
+    # argparse takes "-35.36,149.17,584" for an option (its negative-number test wants a
+    # plain number); this parser has no option that starts with a digit, so any "-<digit>"
+    # argument is a value: a southern or western --home.
+    p._negative_number_matcher = re.compile(r"^-\d")
     p.add_argument("--sysid", type=int, default=1, help="MAVLink system id, 1..255 (default 1)")
     p.add_argument(
         "--mavlink",

@@ -1,0 +1,166 @@
+"""Mission files in the shapes QGroundControl, Mission Planner and pymavlink write them.
+
+Each file is read, uploaded to the simulated vehicle over UDP with ``wildfire-gcs upload``'s
+own function, and the vehicle then holds what MAVSDK's ``import_qgroundcontrol_mission``
+(``.plan``) or pymavlink's ``MAVWPLoader`` (WPL) read from the same file. Where MAVSDK cannot
+read a file QGroundControl writes (the older item format, geoFence version 1, corridor
+scans), the test says so; our reader still reads it.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import threading
+from pathlib import Path
+
+import pytest
+from pymavlink import mavwp
+
+from gcs_bridge.cli._common import CliError
+from gcs_bridge.cli.upload import upload
+from gcs_bridge.mavlink import GroundStation, open_link
+from mission.files import read_mission_file
+from mission.items import MissionType
+from sim.vehicle import LinkConfig, VehicleConfig, create_vehicle
+
+DATA = Path(__file__).parent / "data"
+HOME = (-35.3632621, 149.1652374, 584.0)
+pytestmark = pytest.mark.timeout(60)
+
+
+def _port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module", params=["ardupilot", "px4"])
+def vehicle(request):
+    port = _port()
+    v = create_vehicle(
+        f"udpin:127.0.0.1:{port}", VehicleConfig(home=HOME, flavour=request.param), LinkConfig()
+    )
+    stop = threading.Event()
+    thread = threading.Thread(target=v.run, args=(stop,), daemon=True)
+    thread.start()
+    station = GroundStation(open_link(f"udpout:127.0.0.1:{port}"))
+    station.wait_vehicle(1, timeout=20)
+    yield v, station, port
+    station.close()
+    stop.set()
+    thread.join(timeout=5)
+
+
+def _fields(item) -> tuple:
+    params = tuple("nan" if math.isnan(p) else round(p, 5) for p in
+                   (item.param1, item.param2, item.param3, item.param4))  # fmt: skip
+    return (int(item.command), int(item.frame), params, int(item.x), int(item.y),
+            round(float(item.z), 3), int(item.autocontinue))  # fmt: skip
+
+
+def _mavsdk_import(port: int, path: Path) -> list | None:
+    mavsdk = pytest.importorskip("mavsdk")
+    from mavsdk.plugins.mission_raw import mission_raw
+
+    sdk = mavsdk.Mavsdk(
+        mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
+    )
+    sdk.add_any_connection(f"udpout://127.0.0.1:{port}")
+    system = sdk.first_autopilot(20.0)
+    assert system is not None
+    raw = mission_raw.MissionRaw(system)
+    try:
+        return list(raw.import_qgroundcontrol_mission(str(path)).mission_items)
+    except mission_raw.MissionRawError:
+        return None
+    finally:
+        raw.destroy()
+        sdk.destroy()
+
+
+def _upload(vehicle, plan) -> list:
+    v, station, _ = vehicle
+    assert upload(station, plan, 1, 10.0, "udp") == 0
+    return list(v.server.plans[MissionType.MISSION])
+
+
+def _flavour(vehicle) -> str:
+    return vehicle[0].config.flavour
+
+
+#: .plan files MAVSDK reads, and those it refuses although QGroundControl writes them
+MAVSDK_READS = ["qgc_survey.plan", "good.plan"]
+MAVSDK_REFUSES = {
+    "qgc_old_format_fence_v1.plan": "MAVSDK requires geoFence version 2 and 7 params per item",
+    "qgc_corridor_px4.plan": "MAVSDK imports only 'survey' complex items",
+}
+
+
+@pytest.mark.parametrize("name", MAVSDK_READS)
+def test_vehicle_holds_what_mavsdk_imports_from_a_qgc_plan(vehicle, name):
+    plan = read_mission_file(DATA / name)
+    held = _upload(vehicle, plan)
+    imported = _mavsdk_import(vehicle[2], DATA / name)
+    assert imported is not None
+    if _flavour(vehicle) == "ardupilot":  # both put home first; the vehicle owns item 0
+        held, imported = held[1:], imported[1:]
+    else:
+        held = held[1:] if plan.flavour == "ardupilot" else held
+    assert [_fields(i) for i in held] == [_fields(i) for i in imported]
+
+
+@pytest.mark.parametrize("name", sorted(MAVSDK_REFUSES))
+def test_plans_mavsdk_refuses_still_upload_in_full(vehicle, name):
+    plan = read_mission_file(DATA / name)
+    assert _mavsdk_import(vehicle[2], DATA / name) is None, MAVSDK_REFUSES[name]
+    held = _upload(vehicle, plan)
+    assert [_fields(i) for i in held] == [_fields(i) for i in plan.mission]
+    fence = vehicle[0].server.plans[MissionType.FENCE]
+    assert len(fence) == len(plan.fence_items())
+
+
+def test_survey_is_flattened_from_the_items_qgc_stored_with_it():
+    plan = read_mission_file(DATA / "qgc_survey.plan")
+    commands = [i.command for i in plan.mission]
+    assert commands.count(206) == 2  # the camera trigger on and off around the transects
+    assert [i.seq for i in plan.mission] == list(range(len(plan.mission)))
+    assert any(i.frame == 10 for i in plan.mission)  # terrain frame
+    assert math.isnan(plan.mission[1].param4)  # QGC's null yaw
+
+
+def test_a_fence_version_1_is_uploaded_not_dropped(vehicle):
+    plan = read_mission_file(DATA / "qgc_old_format_fence_v1.plan")
+    assert len(plan.fence.polygons) == 1 and plan.fence.polygons[0].inclusion
+    _upload(vehicle, plan)
+    assert len(vehicle[0].server.plans[MissionType.FENCE]) == 4
+
+
+def test_the_vehicle_not_the_uploader_refuses_a_command_it_does_not_know(vehicle):
+    plan = read_mission_file(DATA / "qgc_any_command.plan")
+    assert any(i.command == 31000 for i in plan.mission)
+    with pytest.raises(CliError, match="unsupported"):
+        upload(vehicle[1], plan, 1, 10.0, "udp")
+
+
+@pytest.mark.parametrize("name", ["mp_home_comment_crlf.waypoints", "good.waypoints"])
+def test_vehicle_holds_what_pymavlink_reads_from_a_wpl_file(vehicle, name):
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(DATA / name))
+    held = _upload(vehicle, read_mission_file(DATA / name))
+    expected = [loader.wp(i) for i in range(loader.count())]
+    expected_fields = [
+        (w.command, w.frame, tuple(round(p, 5) for p in (w.param1, w.param2, w.param3, w.param4)),
+         round(w.x * 1e7), round(w.y * 1e7), round(w.z, 3), w.autocontinue)
+        for w in expected
+    ]  # fmt: skip
+    assert [_fields(i) for i in held][1:] == expected_fields[1:]
+
+
+def test_a_wpl_without_a_home_line_keeps_its_first_item(vehicle):
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(DATA / "pymavlink_no_home.txt"))
+    plan = read_mission_file(DATA / "pymavlink_no_home.txt")
+    assert plan.mission[0].command == 16 and plan.mission[1].command == loader.wp(0).command
+    held = _upload(vehicle, plan)
+    assert [i.command for i in held][1:] == [loader.wp(i).command for i in range(loader.count())]
