@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,33 +22,14 @@ from sim.vehicle.avoidance import route
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
 from sim.vehicle.kinematics import Limits, State, step
 from sim.vehicle.link import VehicleLink, mavlink
-from sim.vehicle.mission_server import MissionServer, MissionServerConfig
+from sim.vehicle.mission_server import MissionServer
 from sim.vehicle.modes import FlightMode
 from sim.vehicle.navigator import Navigator
 from sim.vehicle.params import ParamStore
+from sim.vehicle.streams import Streams
+from sim.vehicle.vehicle import VehicleConfig
 
 __all__ = ["Autopilot", "VehicleConfig"]
-
-
-@dataclass(frozen=True)
-class VehicleConfig:
-    """A simulated vehicle; every field has a default."""
-
-    sysid: int = 1
-    compid: int = 1
-    home: tuple[float, float, float] = (39.5, -121.6, 300.0)
-    """Home and start position: lat, lon (deg), alt AMSL (m)."""
-    flavour: str = "ardupilot"
-    """``"ardupilot"`` (Copter modes, home is mission item 0) or ``"px4"``."""
-    speedup: float = 1.0
-    """Simulated seconds per clock second."""
-    loop_hz: float = 50.0
-    """Flight integration ticks per clock second in :meth:`Autopilot.run` while armed."""
-    max_substep_s: float = 0.1
-    """Longest simulated integration step (s)."""
-    params: tuple[tuple[str, float], ...] = ()
-    """Parameter overrides, e.g. ``(("FS_GCS_TIMEOUT", 2.0),)``."""
-    mission: MissionServerConfig = field(default_factory=MissionServerConfig)
 
 
 class Autopilot:
@@ -78,7 +58,7 @@ class Autopilot:
         self.last_gcs_heartbeat: float | None = None
         self.sim_time = 0.0
         self._last_tick = clock.now()
-        self.streams = telemetry.Streams(clock.now())
+        self.streams = Streams(clock.now(), telemetry.BUILDERS)
         self.track: list[tuple[float, float, float]] | None = None
         self.server = MissionServer(
             config.sysid, config.compid, link.send, clock, config.mission,

@@ -12,14 +12,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from sim.vehicle import telemetry
 from sim.vehicle.link import mavlink as M
 from sim.vehicle.modes import FlightMode, mode_from_custom
-
-if TYPE_CHECKING:
-    from sim.vehicle.autopilot import Autopilot
+from sim.vehicle.vehicle import Vehicle
 
 __all__ = ["Args", "handle"]
 
@@ -43,30 +40,30 @@ class Args:
     is_int: bool
 
 
-def _arm(ap: Autopilot, a: Args) -> int:
+def _arm(ap: Vehicle, a: Args) -> int:
     if a.p1 == 1:
         return ACCEPTED if ap.arm() else DENIED
     return ACCEPTED if ap.disarm(force=a.p2 == _FORCE) else DENIED
 
 
-def _takeoff(ap: Autopilot, a: Args) -> int:
+def _takeoff(ap: Vehicle, a: Args) -> int:
     alt = a.p7 - ap.config.home[2] if ap.config.flavour == "px4" else a.p7
     if not math.isfinite(alt) or alt <= 0:
         alt = 2.5  # the PX4 / MAVSDK default take-off height
     return ACCEPTED if ap.takeoff(alt) else DENIED
 
 
-def _mode(ap: Autopilot, mode: FlightMode) -> int:
+def _mode(ap: Vehicle, mode: FlightMode) -> int:
     return ACCEPTED if ap.set_mode(mode) else DENIED
 
 
-def _do_set_mode(ap: Autopilot, a: Args) -> int:
+def _do_set_mode(ap: Vehicle, a: Args) -> int:
     sub = int(a.p3) if ap.config.flavour == "px4" else None
     mode = mode_from_custom(ap.config.flavour, int(a.p2), sub)
     return DENIED if mode is None else _mode(ap, mode)
 
 
-def _mission_start(ap: Autopilot, a: Args) -> int:
+def _mission_start(ap: Vehicle, a: Args) -> int:
     if len(ap.nav.items) <= ap.nav.first_item:
         return DENIED
     if a.p1 > 0 and not ap.nav.set_current(int(a.p1)):
@@ -74,16 +71,16 @@ def _mission_start(ap: Autopilot, a: Args) -> int:
     return _mode(ap, FlightMode.AUTO)
 
 
-def _fence_enable(ap: Autopilot, a: Args) -> int:
+def _fence_enable(ap: Vehicle, a: Args) -> int:
     ap.params.set("FENCE_ENABLE", 1.0 if a.p1 >= 1 else 0.0)
     return ACCEPTED
 
 
-def _target_alt(ap: Autopilot, alt: float, frame: int) -> float:
+def _target_alt(ap: Vehicle, alt: float, frame: int) -> float:
     return alt if frame in _RELATIVE_FRAMES else alt - ap.config.home[2]
 
 
-def _reposition(ap: Autopilot, a: Args) -> int:
+def _reposition(ap: Vehicle, a: Args) -> int:
     if not ap.armed or ap.landed_state() == M.MAV_LANDED_STATE_ON_GROUND:
         return DENIED
     lat, lon = a.p5, a.p6
@@ -97,7 +94,7 @@ def _reposition(ap: Autopilot, a: Args) -> int:
     return ACCEPTED if ap.goto(lat, lon, alt) else DENIED
 
 
-def _change_speed(ap: Autopilot, a: Args) -> int:
+def _change_speed(ap: Vehicle, a: Args) -> int:
     if a.p2 > 0:
         ap.nav.speed_override = float(a.p2)
     elif a.p2 < 0:
@@ -105,29 +102,29 @@ def _change_speed(ap: Autopilot, a: Args) -> int:
     return ACCEPTED
 
 
-def _set_current(ap: Autopilot, a: Args) -> int:
+def _set_current(ap: Vehicle, a: Args) -> int:
     return ACCEPTED if ap.nav.set_current(int(a.p1)) else DENIED
 
 
-def _set_home(ap: Autopilot, a: Args) -> int:
+def _set_home(ap: Vehicle, a: Args) -> int:
     return ACCEPTED if ap.set_home(None if a.p1 == 1 else (a.p5, a.p6, a.p7)) else DENIED
 
 
-def _request_message(ap: Autopilot, a: Args) -> int:
+def _request_message(ap: Vehicle, a: Args) -> int:
     msg_id = int(a.p1)
     return ACCEPTED if telemetry.build(ap, msg_id) is not None else DENIED
 
 
-def _set_interval(ap: Autopilot, a: Args) -> int:
+def _set_interval(ap: Vehicle, a: Args) -> int:
     return ACCEPTED if ap.streams.set_interval(int(a.p1), a.p2, ap.clock.now()) else DENIED
 
 
-def _get_interval(ap: Autopilot, a: Args) -> int:
+def _get_interval(ap: Vehicle, a: Args) -> int:
     ap.link.send(M.MAVLink_message_interval_message(int(a.p1), ap.streams.interval_us(int(a.p1))))
     return ACCEPTED
 
 
-COMMANDS: dict[int, Callable[[Autopilot, Args], int]] = {
+COMMANDS: dict[int, Callable[[Vehicle, Args], int]] = {
     M.MAV_CMD_COMPONENT_ARM_DISARM: _arm,
     M.MAV_CMD_NAV_TAKEOFF: _takeoff,
     M.MAV_CMD_NAV_LAND: lambda ap, a: _mode(ap, FlightMode.LAND),
@@ -175,7 +172,7 @@ def _args(msg: M.MAVLink_message) -> Args:
     )
 
 
-def _command(ap: Autopilot, msg: M.MAVLink_message) -> None:
+def _command(ap: Vehicle, msg: M.MAVLink_message) -> None:
     fn = COMMANDS.get(msg.command)
     result = fn(ap, _args(msg)) if fn is not None else UNSUPPORTED
     ap.link.send(
@@ -197,7 +194,7 @@ def _command(ap: Autopilot, msg: M.MAVLink_message) -> None:
             ap.link.send(reply)
 
 
-def _param_value(ap: Autopilot, name: str) -> M.MAVLink_message:
+def _param_value(ap: Vehicle, name: str) -> M.MAVLink_message:
     return M.MAVLink_param_value_message(
         name.encode(),
         ap.params[name],
@@ -207,7 +204,7 @@ def _param_value(ap: Autopilot, name: str) -> M.MAVLink_message:
     )
 
 
-def _param(ap: Autopilot, msg: M.MAVLink_message) -> None:
+def _param(ap: Vehicle, msg: M.MAVLink_message) -> None:
     kind = msg.get_type()
     if kind == "PARAM_REQUEST_LIST":
         for name in ap.params.names:
@@ -225,13 +222,13 @@ def _param(ap: Autopilot, msg: M.MAVLink_message) -> None:
         ap.link.send(_param_value(ap, msg.param_id))
 
 
-def _set_mode_msg(ap: Autopilot, msg: M.MAVLink_message) -> None:
+def _set_mode_msg(ap: Vehicle, msg: M.MAVLink_message) -> None:
     mode = mode_from_custom(ap.config.flavour, int(msg.custom_mode))
     if mode is not None:
         ap.set_mode(mode)
 
 
-def _position_target(ap: Autopilot, msg: M.MAVLink_message) -> None:
+def _position_target(ap: Vehicle, msg: M.MAVLink_message) -> None:
     if msg.type_mask & 0b111:  # position ignored: velocity or acceleration control is not simulated
         return
     if ap.mode != FlightMode.GUIDED or not ap.armed:
@@ -240,12 +237,12 @@ def _position_target(ap: Autopilot, msg: M.MAVLink_message) -> None:
     ap.goto(msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt)
 
 
-def _timesync(ap: Autopilot, msg: M.MAVLink_message) -> None:
+def _timesync(ap: Vehicle, msg: M.MAVLink_message) -> None:
     if msg.tc1 == 0:
         ap.link.send(M.MAVLink_timesync_message(int(ap.clock.now() * 1e9), msg.ts1))
 
 
-_HANDLERS: dict[str, Callable[[Autopilot, M.MAVLink_message], None]] = {
+_HANDLERS: dict[str, Callable[[Vehicle, M.MAVLink_message], None]] = {
     "COMMAND_LONG": _command,
     "COMMAND_INT": _command,
     "PARAM_REQUEST_LIST": _param,
@@ -257,7 +254,7 @@ _HANDLERS: dict[str, Callable[[Autopilot, M.MAVLink_message], None]] = {
 }
 
 
-def handle(ap: Autopilot, msg: M.MAVLink_message) -> bool:
+def handle(ap: Vehicle, msg: M.MAVLink_message) -> bool:
     """Process one command-like message addressed to us; True if it was one."""
     handler = _HANDLERS.get(msg.get_type())
     if handler is None:

@@ -10,31 +10,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.vehicle.link import mavlink
 from sim.vehicle.modes import FlightMode, custom_mode
-
-if TYPE_CHECKING:
-    from sim.vehicle.autopilot import Autopilot
+from sim.vehicle.streams import DEFAULT_INTERVALS, Streams
+from sim.vehicle.vehicle import Vehicle
 
 __all__ = ["DEFAULT_INTERVALS", "Streams", "build", "capabilities"]
 
 M = mavlink
-DEFAULT_INTERVALS: dict[int, float] = {
-    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
-    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
-    M.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
-    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
-    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
-    M.MAVLINK_MSG_ID_FENCE_STATUS: 1.0,
-    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.1,
-    M.MAVLINK_MSG_ID_ATTITUDE: 0.1,
-    M.MAVLINK_MSG_ID_VFR_HUD: 0.25,
-    M.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
-}
 
 _SENSORS = (
     M.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -61,41 +47,7 @@ def capabilities() -> int:
     )
 
 
-class Streams:
-    """Per-message intervals and when each is next due."""
-
-    def __init__(self, now: float) -> None:
-        self.intervals = dict(DEFAULT_INTERVALS)
-        self.next_due = dict.fromkeys(self.intervals, now)
-
-    def set_interval(self, msg_id: int, interval_us: float, now: float) -> bool:
-        if msg_id not in BUILDERS:
-            return False
-        if interval_us < 0:
-            self.intervals.pop(msg_id, None)
-            return True
-        default = DEFAULT_INTERVALS.get(msg_id, 1.0)
-        self.intervals[msg_id] = default if interval_us == 0 else max(interval_us * 1e-6, 0.01)
-        self.next_due[msg_id] = now
-        return True
-
-    def interval_us(self, msg_id: int) -> int:
-        return int(self.intervals[msg_id] * 1e6) if msg_id in self.intervals else -1
-
-    def next_time(self, now: float) -> float:
-        """Clock time the next stream message is due."""
-        return min((self.next_due.get(m, now) for m in self.intervals), default=now + 1.0)
-
-    def due(self, now: float) -> list[int]:
-        out = []
-        for msg_id, interval in self.intervals.items():
-            if now >= self.next_due.get(msg_id, now):
-                out.append(msg_id)
-                self.next_due[msg_id] = max(self.next_due.get(msg_id, now) + interval, now)
-        return out
-
-
-def _heartbeat(ap: Autopilot) -> M.MAVLink_message:
+def _heartbeat(ap: Vehicle) -> M.MAVLink_message:
     base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
     if ap.mode in (FlightMode.GUIDED, FlightMode.AUTO, FlightMode.RTL, FlightMode.LOITER):
         base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
@@ -114,13 +66,13 @@ def _heartbeat(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _sys_status(ap: Autopilot) -> M.MAVLink_message:
+def _sys_status(ap: Vehicle) -> M.MAVLink_message:
     return M.MAVLink_sys_status_message(
         _SENSORS, _SENSORS, _SENSORS, 100, 16800, 500, 90, 0, 0, 0, 0, 0, 0
     )
 
 
-def _global_position(ap: Autopilot) -> M.MAVLink_message:
+def _global_position(ap: Vehicle) -> M.MAVLink_message:
     lat, lon, alt = ap.geodetic()
     e, n, u = ap.state.vel
     hdg = int(math.degrees(ap.yaw) * 100) % 36000
@@ -137,7 +89,7 @@ def _global_position(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _gps_raw(ap: Autopilot) -> M.MAVLink_message:
+def _gps_raw(ap: Vehicle) -> M.MAVLink_message:
     lat, lon, alt = ap.geodetic()
     speed = float(np.linalg.norm(ap.state.vel[:2]))
     return M.MAVLink_gps_raw_int_message(
@@ -154,11 +106,11 @@ def _gps_raw(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _attitude(ap: Autopilot) -> M.MAVLink_message:
+def _attitude(ap: Vehicle) -> M.MAVLink_message:
     return M.MAVLink_attitude_message(ap.time_boot_ms(), ap.roll, ap.pitch, ap.yaw, 0.0, 0.0, 0.0)
 
 
-def _vfr_hud(ap: Autopilot) -> M.MAVLink_message:
+def _vfr_hud(ap: Vehicle) -> M.MAVLink_message:
     speed = float(np.linalg.norm(ap.state.vel[:2]))
     _, _, alt = ap.geodetic()
     hdg = int(math.degrees(ap.yaw)) % 360
@@ -167,7 +119,7 @@ def _vfr_hud(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _home(ap: Autopilot) -> M.MAVLink_message:
+def _home(ap: Vehicle) -> M.MAVLink_message:
     lat, lon, alt = ap.config.home
     return M.MAVLink_home_position_message(
         round(lat * 1e7),
@@ -184,17 +136,17 @@ def _home(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _extended_sys_state(ap: Autopilot) -> M.MAVLink_message:
+def _extended_sys_state(ap: Vehicle) -> M.MAVLink_message:
     return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, ap.landed_state())
 
 
-def _mission_current(ap: Autopilot) -> M.MAVLink_message:
+def _mission_current(ap: Vehicle) -> M.MAVLink_message:
     nav = ap.nav
     mode = 1 if ap.mode == FlightMode.AUTO else 2
     return M.MAVLink_mission_current_message(nav.current, nav.total, nav.state(ap.mode).value, mode)
 
 
-def _fence_status(ap: Autopilot) -> M.MAVLink_message:
+def _fence_status(ap: Vehicle) -> M.MAVLink_message:
     f = ap.fence_status
     mitigation = M.FENCE_MITIGATE_VEL_LIMIT if ap.fence_enforced() else M.FENCE_MITIGATE_NONE
     return M.MAVLink_fence_status_message(
@@ -202,7 +154,7 @@ def _fence_status(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-def _autopilot_version(ap: Autopilot) -> M.MAVLink_message:
+def _autopilot_version(ap: Vehicle) -> M.MAVLink_message:
     version = (
         (4 << 24) | (5 << 16) | (0 << 8) | 255
         if ap.config.flavour != "px4"
@@ -224,7 +176,7 @@ def _autopilot_version(ap: Autopilot) -> M.MAVLink_message:
     )
 
 
-BUILDERS: dict[int, Callable[[Autopilot], M.MAVLink_message]] = {
+BUILDERS: dict[int, Callable[[Vehicle], M.MAVLink_message]] = {
     M.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
     M.MAVLINK_MSG_ID_SYS_STATUS: _sys_status,
     M.MAVLINK_MSG_ID_GPS_RAW_INT: _gps_raw,
@@ -239,7 +191,7 @@ BUILDERS: dict[int, Callable[[Autopilot], M.MAVLink_message]] = {
 }
 
 
-def build(ap: Autopilot, msg_id: int) -> M.MAVLink_message | None:
+def build(ap: Vehicle, msg_id: int) -> M.MAVLink_message | None:
     """The message ``msg_id`` describing ``ap`` now, or None if the vehicle has no such message."""
     builder = BUILDERS.get(msg_id)
     return builder(ap) if builder is not None else None

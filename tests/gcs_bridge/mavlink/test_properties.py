@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -38,10 +40,21 @@ def plans(draw, mission_type=MissionType.MISSION, max_size=30):
     ]
 
 
+def _bits(item: MissionItem) -> tuple:
+    """Every field, floats as their float32 bit patterns (NaN payloads included)."""
+    floats = (item.param1, item.param2, item.param3, item.param4, item.z)
+    return (
+        item.seq, item.command, item.frame, item.current, item.autocontinue,
+        item.x, item.y, item.mission_type,
+        *(struct.pack("<f", f) for f in floats),
+    )  # fmt: skip
+
+
 @given(plans())
 def test_items_survive_the_wire_exactly(items):
+    """Strict: every field, ``current`` and the frame included, bit for bit."""
     back = [decode_item(from_vehicle(encode_item(item, GCS))) for item in items]
-    assert compare_items(items, back) == []
+    assert [_bits(b) for b in back] == [_bits(i) for i in items]
 
 
 @settings(max_examples=15, deadline=None)
