@@ -19,6 +19,14 @@ from sim.vehicle.modes import FlightMode
 
 __all__ = ["MissionState", "Navigator"]
 
+# MAV_CMD numbers beyond mission.items.Command that Copter's AUTO runs (ArduCopter mode_auto.cpp)
+_LAST_NAV = 95  # ids up to 95 are NAV commands (AP_Mission::is_nav_cmd)
+_NAV_ABOVE_95 = frozenset({42702, 42703})  # NAV_SCRIPT_TIME, NAV_ATTITUDE_TIME
+_LOITER_TURNS, _NAV_DELAY, _CONDITION_DELAY = 18, 93, 112
+_DO_JUMP, _DO_SET_ROI_LOCATION, _DO_SET_ROI_NONE, _DO_SET_ROI = 177, 195, 197, 201
+#: a loiter turn, simulated as a hold (a 20 m circle at 5 m/s takes about 25 s)
+_SECONDS_PER_TURN = 25.0
+
 Vec = NDArray[np.float64]
 
 
@@ -52,6 +60,10 @@ class Navigator:
     events: list[tuple[str, int]] = field(default_factory=list)
     rtl_phase: _Rtl = _Rtl.CLIMB
     speed_override: float | None = None
+    roi: MissionItem | None = None
+    """The last DO_SET_ROI / DO_SET_ROI_LOCATION run (None after DO_SET_ROI_NONE)."""
+    jumps: dict[int, int] = field(default_factory=dict)
+    """Jumps done by each DO_JUMP item (by seq) since the mission was set or restarted."""
 
     # -- mission store -------------------------------------------------------------------
     def set_items(self, items: tuple[MissionItem, ...]) -> None:
@@ -59,6 +71,7 @@ class Navigator:
         self.current = min(self.first_item, max(len(items) - 1, 0))
         self.started = self.complete = False
         self.reached.clear()
+        self.jumps.clear()
         self.hold_until = None
         self.events.append(("current", self.current))
 
@@ -129,6 +142,17 @@ class Navigator:
                 if cmd == Command.DO_FENCE_ENABLE:
                     return pos.copy(), f"fence:{int(item.param1)}"
                 continue
+            if cmd in (_NAV_DELAY, _CONDITION_DELAY):  # hold here for param1 seconds
+                if self.hold_until is None:
+                    self.hold_until = now_sim + max(item.param1, 0.0)
+                if now_sim < self.hold_until:
+                    return pos.copy(), ""
+                self._reach(item.seq)
+                self._advance()
+                continue
+            if cmd > _LAST_NAV and cmd not in _NAV_ABOVE_95:
+                self._do(item)
+                continue
             if cmd == Command.NAV_RETURN_TO_LAUNCH:
                 self._reach(item.seq)
                 self._advance()
@@ -160,12 +184,33 @@ class Navigator:
             if cmd == Command.NAV_LOITER_UNLIM:
                 return goal, ""
             hold = item.param1 if cmd in (Command.NAV_WAYPOINT, NAV_LOITER_TIME) else 0.0
+            if cmd == _LOITER_TURNS:
+                hold = item.param1 * _SECONDS_PER_TURN
             if self.hold_until is None:
                 self.hold_until = now_sim + max(hold, 0.0)
             if now_sim < self.hold_until:
                 return goal, ""
             self._advance()
         return pos.copy(), ""
+
+    def _do(self, item: MissionItem) -> None:
+        """Run a DO_/CONDITION_ item (they take no time; those not simulated are skipped)."""
+        self._reach(item.seq)
+        if item.command == _DO_JUMP:
+            done = self.jumps.get(item.seq, 0)
+            repeat = int(item.param2)
+            target = int(item.param1)
+            if (repeat < 0 or done < repeat) and 0 <= target < len(self.items):
+                self.jumps[item.seq] = done + 1
+                self.hold_until = None
+                self.current = target
+                self.events.append(("current", self.current))
+                return
+        elif item.command in (_DO_SET_ROI, _DO_SET_ROI_LOCATION):
+            self.roi = item
+        elif item.command == _DO_SET_ROI_NONE:
+            self.roi = None
+        self._advance()
 
     # -- RTL -----------------------------------------------------------------------------
     def start_rtl(self) -> None:

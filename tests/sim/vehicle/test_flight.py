@@ -245,3 +245,25 @@ def test_latency_delays_replies():
     assert not h.take("COMMAND_ACK")
     h.tick(0.05, 10)  # 0.2 s in, 0.2 s out, plus a tick each way
     assert h.take("COMMAND_ACK")
+
+
+def test_navigator_runs_do_jump_delays_and_roi_as_copter_does():
+    from mission import LocalFrame, MissionItem
+    from sim.vehicle.navigator import Navigator
+
+    nav = Navigator(LocalFrame(39.5, -121.6, 300.0), first_item=0)
+    here = np.zeros(3)
+    nav.set_items((
+        MissionItem(seq=0, command=201, x=395000000, y=-1216000000, z=0.0),  # DO_SET_ROI
+        MissionItem(seq=1, command=112, param1=2.0, frame=2),  # CONDITION_DELAY 2 s
+        MissionItem(seq=2, command=177, param1=1, param2=2, frame=2),  # DO_JUMP to 1, twice
+        MissionItem(seq=3, command=206, param1=25, frame=2),  # a DO_ command not simulated
+        MissionItem(seq=4, command=17, x=395000000, y=-1216000000, z=10.0),
+    ))  # fmt: skip
+    t = 0.0
+    while nav.current != 4 and t < 60:
+        nav.auto_goal(here, t, 2.0, False)
+        t += 0.5
+    assert nav.roi is not None and nav.roi.seq == 0
+    assert nav.jumps == {2: 2}
+    assert 5.5 <= t <= 7.5  # three 2 s delays: once, then after each of the two jumps
