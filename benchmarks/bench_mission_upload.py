@@ -154,17 +154,10 @@ def _measure(
     )
 
 
-def run(quick: bool = False) -> list[Result]:
+def run(quick: bool = False) -> Iterator[Result]:
+    """The four figures, each as soon as it is measured (the latency one takes ~30 min)."""
     runs = 3 if quick else 10
-    return [
-        _measure("mission_upload_10", 10, runs, goal=0.25),
-        _measure("mission_upload_100", 100, runs, goal=1.0),
-        _measure("mission_upload_100_loss30", 100, runs, goal=3.0, loss=0.3),
-        _measure(
-            "mission_upload_100_latency300",
-            100,
-            3 if quick else 10,
-            goal=1.5 * 60.6,
-            latency_s=0.3,
-        ),
-    ]
+    yield _measure("mission_upload_10", 10, runs, goal=0.25)
+    yield _measure("mission_upload_100", 100, runs, goal=1.0)
+    yield _measure("mission_upload_100_loss30", 100, runs, goal=3.0, loss=0.3)
+    yield _measure("mission_upload_100_latency300", 100, runs, goal=1.5 * 60.6, latency_s=0.3)
