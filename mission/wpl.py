@@ -40,8 +40,12 @@ _DO_JUMP = 177
 
 
 def is_wpl(text: str) -> bool:
-    """Whether ``text`` is a WPL file (by content: its first line)."""
-    return text.lstrip("\ufeff").lstrip().startswith("QGC WPL")
+    """Whether ``text`` is a WPL file (by content: its first line that is not a comment)."""
+    for line in text.lstrip("\ufeff").splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            return line.startswith("QGC WPL")
+    return False
 
 
 def _lines(text: str, source: str) -> list[tuple[int, str]]:

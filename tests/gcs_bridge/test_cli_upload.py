@@ -233,3 +233,55 @@ def test_upload_cli_against_wildfire_gcs_vehicle_process(plan_file):
     finally:
         vehicle.terminate()
         vehicle.communicate(timeout=10)
+
+
+# -- the mission files users have -------------------------------------------------------
+def test_upload_takes_a_wpl_file_by_content_whatever_its_name(tmp_path, sim_vehicle_port, capsys):
+    from mission.wpl import wpl_to_text
+
+    items = waypoint_mission([(HOME[0] + 1e-4, HOME[1], 20.0)], home=HOME)
+    path = tmp_path / "mission.txt"
+    path.write_text("# exported from Mission Planner\n" + wpl_to_text(items))
+    status = main(["upload", "--mavlink", f"udpout:127.0.0.1:{sim_vehicle_port}", str(path)])
+    out = capsys.readouterr()
+    assert status == 0, out.err
+    assert f"mission: {len(items)} items uploaded and verified" in out.out
+
+
+def test_upload_names_the_line_of_a_broken_wpl_file(tmp_path, capsys):
+    path = tmp_path / "broken.waypoints"
+    path.write_text(
+        "QGC WPL 110\n# home\n0\t1\t0\t16\t0\t0\t0\t0\t39.5\t-121.6\t300\t1\n1\t0\t3\t16\n"
+    )
+    assert main(["upload", "--mavlink", "udpout:127.0.0.1:9", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "broken.waypoints: line 4: item 1: 4 fields where 12 were expected" in err
+
+
+def test_upload_of_deeply_nested_json_is_one_line_not_a_traceback(tmp_path, capsys):
+    path = tmp_path / "deep.plan"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    assert main(["upload", "--mavlink", "udpout:127.0.0.1:9", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "nested too deeply" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_upload_notes_a_px4_plan_sent_to_an_ardupilot_vehicle_and_counts_one_item(
+    tmp_path, sim_vehicle_port, capsys
+):
+    items = waypoint_mission([(HOME[0] + 1e-4, HOME[1], 20.0)], home=HOME, flavour="px4")[:1]
+    path = tmp_path / "px4.plan"
+    write_plan(path, Plan(mission=tuple(items), home=HOME, flavour="px4"))
+    main(["upload", "--mavlink", f"udpout:127.0.0.1:{sim_vehicle_port}", str(path)])
+    out = capsys.readouterr()
+    assert "a PX4 plan (no home item) going to an ArduPilot vehicle" in out.err
+    assert "mission: 1 item uploaded and verified" in out.out
+
+
+def test_vehicle_cli_takes_a_southern_western_home(capsys):
+    status = main(["vehicle", "--home", "-35.36,149.17,584", "--mavlink", "udpout:127.0.0.1:9",
+                   "--speedup", "0"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "--speedup" in err  # got past --home: argparse took the negative latitude

@@ -12,8 +12,17 @@ from sim.episode import View
 
 def view_of(scenario, burning, t=14):
     belief = Belief(burning, np.full(scenario.shape, 15, np.int16), np.zeros(scenario.shape))
-    return View(t=t, scenario=scenario, belief=belief, drones=None, model=None,
-                helicopters=1, next_drop_t=t + 1, ring_history=(), pending_drops=())
+    return View(
+        t=t,
+        scenario=scenario,
+        belief=belief,
+        drones=None,
+        model=None,
+        helicopters=1,
+        next_drop_t=t + 1,
+        ring_history=(),
+        pending_drops=(),
+    )
 
 
 def fire_at(scenario, rows, cols):
@@ -41,8 +50,9 @@ def test_wet_line_lies_outside_the_area_on_the_sides_facing_the_fire(case1):
     for d in drops:
         full, partial = drop_cells(d, case1)
         cells = np.vstack([full, partial])
-        inside = ((cells[:, 0] >= 30) & (cells[:, 0] <= 39) & (cells[:, 1] >= 62)
-                  & (cells[:, 1] <= 71))
+        inside = (
+            (cells[:, 0] >= 30) & (cells[:, 0] <= 39) & (cells[:, 1] >= 62) & (cells[:, 1] <= 71)
+        )
         assert not inside.any()
     assert all(d.col < 62 for d in west)
     assert all(d.row > 39 for d in south)

@@ -71,8 +71,14 @@ def test_dispatch_brings_two_drops_per_drop_minute_after_the_delay(case1):
     result = run_episode(case1, 0, ctl, minutes=41, perfect_information=True)
     suppress = [c for c in log.calls if c[0] == "suppress"]
     # second S-70 called at 20, on station at 30: two drops from the 30 drop on
-    assert suppress == [("suppress", 13, 1), ("suppress", 18, 1), ("suppress", 23, 1),
-                        ("suppress", 28, 2), ("suppress", 33, 2), ("suppress", 38, 2)]
+    assert suppress == [
+        ("suppress", 13, 1),
+        ("suppress", 18, 1),
+        ("suppress", 23, 1),
+        ("suppress", 28, 2),
+        ("suppress", 33, 2),
+        ("suppress", 38, 2),
+    ]
     assert result.summary["early_dispatch_t_min"] == 20
     assert result.summary["drops"] == 3 * 1 + 3 * 2
     assert ("dispatch", 21) not in log.calls  # asked until it fires, then never again
@@ -81,13 +87,18 @@ def test_dispatch_brings_two_drops_per_drop_minute_after_the_delay(case1):
 @pytest.mark.parametrize("mode", [("uncertainty", "none"), ("none", "ldm"), ("myopic", "gdm")])
 def test_factory_builds_every_mode_and_reports_flat_info(case1, mode):
     surveillance, suppression = mode
-    ctl = make_controller(case1, 0, surveillance=surveillance, suppression=suppression,
-                          iterations=30, time_limit_s=0)
+    ctl = make_controller(
+        case1, 0, surveillance=surveillance, suppression=suppression, iterations=30, time_limit_s=0
+    )
     result = run_episode(case1, 0, ctl, minutes=16, perfect_information=surveillance == "none")
     keys = set().union(*(row.keys() for row in result.timeline))
     if surveillance != "none":
-        assert {"surveillance_action", "surveillance_iterations", "surveillance_depth",
-                "surveillance_time_s"} <= keys
+        assert {
+            "surveillance_action",
+            "surveillance_iterations",
+            "surveillance_depth",
+            "surveillance_time_s",
+        } <= keys
     if suppression != "none":
         assert {"suppression_action", "suppression_iterations", "suppression_time_s"} <= keys
         assert result.summary["drops"] == 1
@@ -96,8 +107,9 @@ def test_factory_builds_every_mode_and_reports_flat_info(case1, mode):
 def test_factory_runs_are_repeatable_with_no_time_limit(case1):
     runs = []
     for _ in range(2):
-        ctl = make_controller(case1, 3, surveillance="uncertainty", suppression="ldm",
-                              iterations=40, time_limit_s=0)
+        ctl = make_controller(
+            case1, 3, surveillance="uncertainty", suppression="ldm", iterations=40, time_limit_s=0
+        )
         runs.append(run_episode(case1, 3, ctl, minutes=21))
     a, b = ([(r["drones"], r["drops"]) for r in run.timeline] for run in runs)
     assert a == b

@@ -115,8 +115,9 @@ def test_rollout_policy_is_used_beyond_the_tree():
     assert len(calls) == 3  # each first expansion at level 0 rolls out one step
 
 
-@pytest.mark.parametrize("bad", [{"iterations": 0}, {"depth": 0}, {"discount": 1.5},
-                                 {"time_limit_s": 0.0}])
+@pytest.mark.parametrize(
+    "bad", [{"iterations": 0}, {"depth": 0}, {"discount": 1.5}, {"time_limit_s": 0.0}]
+)
 def test_invalid_config_is_rejected(bad):
     with pytest.raises(ValueError, match="must be"):
         MCTSConfig(**bad)

@@ -43,10 +43,16 @@ def block(scenario, rows, cols, fuel=50):
 
 
 def build(scenario, belief, reward, ro=3, depth=2):
-    cfg = SuppressionConfig(reward=reward, mcts=MCTSConfig(iterations=50, depth=depth),
-                            rollout_depth=ro, futures=2, reference_samples=1)
-    return SuppressionModel(scenario, Still(scenario.shape), belief, 0, 1, cfg,
-                            np.random.default_rng(0))
+    cfg = SuppressionConfig(
+        reward=reward,
+        mcts=MCTSConfig(iterations=50, depth=depth),
+        rollout_depth=ro,
+        futures=2,
+        reference_samples=1,
+    )
+    return SuppressionModel(
+        scenario, Still(scenario.shape), belief, 0, 1, cfg, np.random.default_rng(0)
+    )
 
 
 def test_localized_reward_is_the_destruction_the_drop_removes_in_its_window(exact):
@@ -86,13 +92,18 @@ def test_global_reward_is_minus_the_destruction_left_on_the_whole_grid(exact):
     belief = block(exact, (48, 53), (40, 61))
     m = build(exact, belief, "gdm")
     assert m.reward(0, (), Drop(50, 45, POINT), np.random.default_rng(0)) == pytest.approx(
-        -(105.0 - 25.0))
+        -(105.0 - 25.0)
+    )
 
 
 def test_immediate_reward_counts_cells_put_out_with_partial_outcomes_sampled(case1, exact):
     belief = block(exact, (48, 53), (40, 61))
-    assert build(exact, belief, "immediate").reward(
-        0, (), Drop(50, 45, POINT), np.random.default_rng(0)) == 25.0
+    assert (
+        build(exact, belief, "immediate").reward(
+            0, (), Drop(50, 45, POINT), np.random.default_rng(0)
+        )
+        == 25.0
+    )
     noisy = build(case1, belief, "immediate")
     draws = [noisy.reward(0, (), Drop(50, 45, POINT), np.random.default_rng(s)) for s in range(200)]
     assert min(draws) >= 9
@@ -124,11 +135,21 @@ def test_planner_aims_at_the_fire_and_is_repeatable_without_a_time_limit(case1):
     from sim.belief import Belief
 
     belief = Belief(truth.burning, truth.fuel, np.zeros(case1.shape))
-    view = View(t=29, scenario=case1, belief=belief, drones=None, model=world.model.frozen(29),
-                helicopters=1, next_drop_t=30, ring_history=(), pending_drops=())
+    view = View(
+        t=29,
+        scenario=case1,
+        belief=belief,
+        drones=None,
+        model=world.model.frozen(29),
+        helicopters=1,
+        next_drop_t=30,
+        ring_history=(),
+        pending_drops=(),
+    )
     cfg = SuppressionConfig(mcts=MCTSConfig(iterations=200, depth=2, time_limit_s=None))
-    plans = [SuppressionPlanner(case1, cfg, np.random.default_rng(4)).plan(view, 2)
-             for _ in range(2)]
+    plans = [
+        SuppressionPlanner(case1, cfg, np.random.default_rng(4)).plan(view, 2) for _ in range(2)
+    ]
     (drops, info), (again, _) = plans
     assert drops == again
     assert len(drops) == 2

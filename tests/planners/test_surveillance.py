@@ -71,8 +71,9 @@ def test_keepout_penalty_uses_the_2d_distance_to_the_aoa_segment_at_any_altitude
 
 def test_keepout_penalty_applies_only_at_the_depth_the_axis_is_flown(scenario):
     aoa = ((50.0, 0.0), (50.0, 40.0))
-    m = SurveillanceModel(scenario, SurveillanceConfig(tau4=0.0), np.zeros((3, *scenario.shape)),
-                          [aoa], aoa_depth=2)
+    m = SurveillanceModel(
+        scenario, SurveillanceConfig(tau4=0.0), np.zeros((3, *scenario.shape)), [aoa], aoa_depth=2
+    )
     inside = m.root(((5, 2, 3), (0, 9, 0)))
     rng = np.random.default_rng(0)
     s1, r1 = m.step(inside, joint_index(HOVER, HOVER), rng)
