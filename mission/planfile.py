@@ -418,14 +418,17 @@ def plan_to_json(plan: Plan) -> str:
     return json.dumps(doc, indent=4, allow_nan=False) + "\n"
 
 
-def read_plan(path: str | Path) -> Plan:
-    """Read and validate a ``.plan`` file."""
-    path = Path(path)
+def read_text(path: str | Path) -> str:
+    """The text of a mission file (UTF-8, a BOM allowed); PlanError when it cannot be read."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise PlanError(f"cannot read: {exc}", source=str(path)) from None
-    return plan_from_json(text, source=str(path))
+
+
+def read_plan(path: str | Path) -> Plan:
+    """Read and validate a ``.plan`` file."""
+    return plan_from_json(read_text(path), source=str(path))
 
 
 def write_plan(path: str | Path, plan: Plan) -> None:

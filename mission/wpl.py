@@ -22,7 +22,7 @@ from pathlib import Path
 
 from mission.errors import PlanError
 from mission.items import Command, MissionItem, MissionResult
-from mission.planfile import Plan
+from mission.planfile import Plan, read_text
 from mission.validation import POSITIONAL_COMMANDS, check_item
 
 __all__ = [
@@ -156,12 +156,7 @@ def wpl_to_text(items: Sequence[MissionItem]) -> str:
 
 def read_wpl(path: str | Path) -> list[MissionItem]:
     """Read and validate a WPL file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlanError(f"cannot read: {exc}", source=str(path)) from None
-    return wpl_from_text(text, source=str(path))
+    return wpl_from_text(read_text(path), source=str(path))
 
 
 def write_wpl(path: str | Path, items: Sequence[MissionItem]) -> None:

@@ -60,55 +60,40 @@ def _station(port: int) -> GroundStation:
     return station
 
 
-#: (items, loss, seed): every loss at both sizes, several seeds where it is cheap
-CASES = [(50, 0.1, 1), (50, 0.3, 1), (50, 0.3, 2), (50, 0.5, 1), (100, 0.1, 3), (100, 0.3, 3)]
-
-
-@pytest.mark.parametrize(("n", "loss", "seed"), CASES)
-def test_ardupilot_upload_through_a_lossy_radio_with_defaults_is_verified(n, loss, seed):
+def _upload_through_radio(flavour: str, loss: float, seed: int, items: list, kind: MissionType):
+    """Upload and verify ``items`` through a radio to a simulated vehicle; what it holds."""
     with (
-        _simulated_vehicle("ardupilot") as (port, vehicle),
+        _simulated_vehicle(flavour) as (port, vehicle),
         radio_process(port, loss, seed=seed) as radio,
     ):
         station = _station(radio)
-        items = _mission(n, "ardupilot")
         try:
-            verified = upload_and_verify(station, 1, items, MissionType.MISSION)
+            verified = upload_and_verify(station, 1, items, kind)
         finally:
             station.close()
     assert verified.ok, verified.describe()
-    assert list(vehicle.server.plans[MissionType.MISSION])[1:] == items[1:]
+    return list(vehicle.server.plans[kind])
 
 
-@pytest.mark.parametrize(("n", "loss", "seed"), [(50, 0.3, 4), (50, 0.5, 5), (100, 0.1, 6)])
-def test_px4_upload_through_a_lossy_radio_with_defaults_is_verified(n, loss, seed):
-    with (
-        _simulated_vehicle("px4") as (port, vehicle),
-        radio_process(port, loss, seed=seed) as radio,
-    ):
-        station = _station(radio)
-        items = _mission(n, "px4")
-        try:
-            verified = upload_and_verify(station, 1, items, MissionType.MISSION)
-        finally:
-            station.close()
-    assert verified.ok, verified.describe()
-    assert list(vehicle.server.plans[MissionType.MISSION]) == items
+#: (flavour, items, loss, seed): every loss at both sizes, several seeds where it is cheap
+CASES = [
+    ("ardupilot", 50, 0.1, 1), ("ardupilot", 50, 0.3, 1), ("ardupilot", 50, 0.3, 2),
+    ("ardupilot", 50, 0.5, 1), ("ardupilot", 100, 0.1, 3), ("ardupilot", 100, 0.3, 3),
+    ("px4", 50, 0.3, 4), ("px4", 50, 0.5, 5), ("px4", 100, 0.1, 6),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("flavour", "n", "loss", "seed"), CASES)
+def test_mission_upload_through_a_lossy_radio_with_defaults_is_verified(flavour, n, loss, seed):
+    items = _mission(n, flavour)
+    held = _upload_through_radio(flavour, loss, seed, items, MissionType.MISSION)
+    skip = 1 if flavour == "ardupilot" else 0  # ArduPilot's item 0 is its own home
+    assert held[skip:] == items[skip:]
 
 
 def test_fence_upload_through_a_lossy_radio_is_verified():
-    with (
-        _simulated_vehicle("ardupilot") as (port, vehicle),
-        radio_process(port, 0.3, seed=7) as radio,
-    ):
-        station = _station(radio)
-        items = waypoints(40, MissionType.FENCE)
-        try:
-            verified = upload_and_verify(station, 1, items, MissionType.FENCE)
-        finally:
-            station.close()
-    assert verified.ok, verified.describe()
-    assert list(vehicle.server.plans[MissionType.FENCE]) == items
+    items = waypoints(40, MissionType.FENCE)
+    assert _upload_through_radio("ardupilot", 0.3, 7, items, MissionType.FENCE) == items
 
 
 def test_upload_gives_up_only_when_the_vehicle_is_gone():
