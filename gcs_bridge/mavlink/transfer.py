@@ -14,8 +14,9 @@ Timers and giving up (what a lossy radio needs):
   (a vehicle that heartbeats but ignores the protocol), or, only if one is set, after
   ``max_retries`` consecutive timeouts: never after a fixed count of lost frames otherwise.
 - An upload the vehicle dropped (``MISSION_ACK(OPERATION_CANCELLED)``, or a live vehicle
-  that has not requested anything for ``restart_after_s``) starts again with
-  ``MISSION_COUNT``.
+  that has not requested anything, nor NACKed a duplicate, for ``restart_after_s``) starts
+  again with ``MISSION_COUNT``. (MAVSDK's MissionRawServer does not re-request when its
+  request is lost and ignores duplicate items; the restart is what gets it going again.)
 
 Tolerances, from what real autopilots do:
 - ArduPilot answers an out-of-sequence item with ``MISSION_ACK(INVALID_SEQUENCE)`` and then
@@ -347,7 +348,8 @@ class Upload(_Transfer):
 
     def _on_ack(self, code: int) -> None:
         if code == mavlink.MAV_MISSION_INVALID_SEQUENCE:
-            self.nacks_tolerated += 1
+            self.nacks_tolerated += 1  # ArduPilot, on a duplicate: it is still in the upload
+            self._last_request_at = self._clock.now()
         elif code == mavlink.MAV_MISSION_OPERATION_CANCELLED and not self._all_sent:
             self.restarts += 1  # the vehicle gave up on this upload: start it again
             self._restart()
