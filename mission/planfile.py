@@ -298,8 +298,11 @@ def _read_fence(r: _Reader, geo: Any) -> FencePlan:
         return FencePlan()
     if _version(r, geo, "geoFence", (1, 2)) == 1:
         return _read_fence_v1(r, geo)
+    _known_fields(r, geo, "geoFence", {"version", "polygons", "circles", "breachReturn"})
     polygons = []
     for k, raw in enumerate(r.get(geo, "polygons", list, "geoFence") if "polygons" in geo else []):
+        if isinstance(raw, dict) and "version" in raw:
+            _version(r, raw, f"geoFence polygon {k}", (1,))
         inclusion = r.get(raw, "inclusion", bool, f"geoFence polygon {k}")
         vertices = r.get(raw, "polygon", list, f"geoFence polygon {k}")
         pts = [
@@ -311,6 +314,8 @@ def _read_fence(r: _Reader, geo: Any) -> FencePlan:
             r.fail(f"geoFence polygon {k}: {exc.reason}", None, exc.result)
     circles = []
     for k, raw in enumerate(r.get(geo, "circles", list, "geoFence") if "circles" in geo else []):
+        if isinstance(raw, dict) and "version" in raw:
+            _version(r, raw, f"geoFence circle {k}", (1,))
         inclusion = r.get(raw, "inclusion", bool, f"geoFence circle {k}")
         circle = r.get(raw, "circle", dict, f"geoFence circle {k}")
         center = r.latlon(
@@ -332,12 +337,17 @@ def _read_fence(r: _Reader, geo: Any) -> FencePlan:
     return FencePlan(tuple(polygons), tuple(circles), return_point)  # type: ignore[arg-type]
 
 
+def _known_fields(r: _Reader, obj: dict, where: str, known: set[str]) -> None:
+    """A fence is never half read: fields this reader does not know are refused by name."""
+    unknown = sorted(set(obj) - known)
+    if unknown:
+        r.fail(f"{where} has fields this reader does not know: {', '.join(unknown)}")
+
+
 def _read_fence_v1(r: _Reader, geo: Any) -> FencePlan:
     """QGC's version 1 fence: one inclusion ``polygon`` (ArduPilot's polygon fence)."""
-    known = {"version", "polygon", "parameters", "fileType", "breachReturn"}
-    unknown = sorted(set(geo) - known) if isinstance(geo, dict) else []
-    if unknown:
-        r.fail(f"geoFence version 1 has fields this reader does not know: {', '.join(unknown)}")
+    _known_fields(r, geo, "geoFence version 1",
+                  {"version", "polygon", "parameters", "fileType", "breachReturn"})  # fmt: skip
     vertices = geo.get("polygon", [])
     if not isinstance(vertices, list):
         r.fail("geoFence.polygon is not a list")

@@ -285,3 +285,16 @@ def test_vehicle_cli_takes_a_southern_western_home(capsys):
     err = capsys.readouterr().err
     assert status == 2
     assert "--speedup" in err  # got past --home: argparse took the negative latitude
+
+
+def test_a_fence_the_reader_does_not_understand_stops_the_upload_before_anything_is_sent(
+    mock_vehicle, capsys
+):
+    from pathlib import Path
+
+    port, mock = mock_vehicle
+    before = dict(mock.plans)
+    data = Path(__file__).parents[1] / "mission" / "data" / "unknown_fence_field.plan"
+    assert main(["upload", "--mavlink", f"udpout:127.0.0.1:{port}", str(data)]) == 2
+    assert "paramsFence" in capsys.readouterr().err
+    assert mock.plans == before  # the vehicle's fence was not cleared

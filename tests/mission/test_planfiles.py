@@ -93,6 +93,8 @@ BROKEN = {
     "unknown_item_type.plan": ("item 0", "item type 'WaypointList' is unknown"),
     "unknown_mission_version.plan": ("", "mission version 3 is not supported"),
     "unknown_fence_version.plan": ("", "geoFence version 7 is not supported"),
+    "unknown_fence_polygon_version.plan": ("", "geoFence polygon 0 version 2 is not supported"),
+    "unknown_fence_field.plan": ("", "geoFence has fields this reader does not know: paramsFence"),
     "deeply_nested.plan": ("", "nested too deeply"),
     "unsupported_frame.plan": ("item 1", "frame 1 does not place command 16 on the globe"),
     "six_params.plan": ("item 1", "7 expected"),
