@@ -112,10 +112,10 @@ def test_upload_gives_up_only_when_the_vehicle_is_gone():
 mavsdk = pytest.importorskip("mavsdk")
 
 
-# MAVSDK's MissionRawServer abandons an incoming upload after its own few retries; the
-# station restarts it, but at 30 % loss and more that takes tens of seconds (measured:
-# 50 items at 30 %: 53 s; at 50 % it did not finish in 120 s), so only 10 % runs here.
-@pytest.mark.parametrize(("n", "loss", "seed"), [(50, 0.1, 8)])
+# MAVSDK's MissionRawServer does not re-request when its request is lost and ignores
+# duplicate items, so each lost request costs the station's restart_after_s (3 s): 50 items
+# at 10 % took 34 s, at 30 % 53 s, at 50 % more than 120 s. Only short uploads run here.
+@pytest.mark.parametrize(("n", "loss", "seed"), [(20, 0.1, 8), (10, 0.3, 9)])
 def test_mavsdk_mission_raw_server_receives_uploads_through_a_lossy_radio(n, loss, seed):
     from tests.gcs_bridge.mavlink.test_mavsdk_conformance import MavsdkVehicle
 
