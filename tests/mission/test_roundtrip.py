@@ -1,0 +1,68 @@
+"""The retransmission timer: RFC 6298 smoothing, Karn's rule, bounds, and the loss filters."""
+
+from __future__ import annotations
+
+import pytest
+
+from mission.roundtrip import WINDOW, RoundTrip
+
+
+def test_before_any_sample_the_timeout_is_the_initial_one_and_backs_off_linearly():
+    rt = RoundTrip(initial_s=0.25)
+    assert rt.timeout() == 0.25
+    assert rt.timeout(2) == pytest.approx(0.5)
+
+
+def test_steady_samples_converge_to_the_round_trip_and_the_timeout_stays_above_it():
+    rt = RoundTrip()
+    for _ in range(50):
+        rt.observe(0.6)
+    assert rt.srtt == pytest.approx(0.6)
+    assert 0.6 < rt.timeout() < 0.65
+
+
+def test_the_timeout_is_bounded_below_and_above():
+    fast, slow = RoundTrip(min_s=0.01), RoundTrip(max_s=3.0)
+    for _ in range(20):
+        fast.observe(0.0002)
+        slow.observe(2.9)
+    assert fast.timeout() == 0.01
+    assert slow.timeout(4) == 3.0
+
+
+def test_karn_an_answer_to_a_resent_message_is_not_averaged():
+    rt = RoundTrip()
+    for _ in range(10):
+        rt.observe(0.01)
+    rt.observe(0.2, transmissions=3)
+    assert rt.srtt == pytest.approx(0.01)
+    assert RoundTrip().timeout() == RoundTrip().initial_s
+    first = RoundTrip()
+    first.observe(0.9, transmissions=2)  # no estimate beats an ambiguous first one
+    assert first.srtt is None
+
+
+def test_a_late_answer_caused_by_the_peers_own_retransmission_does_not_lift_the_timer():
+    rt = RoundTrip()
+    for _ in range(10):
+        rt.observe(0.001)
+    for _ in range(3):
+        rt.observe(0.25)  # the vehicle re-requested after its 250 ms timer
+    assert rt.srtt < 0.002
+
+
+def test_an_inflated_first_sample_falls_back_to_the_clean_minimum():
+    rt = RoundTrip()
+    rt.observe(1.0)
+    rt.observe(0.001)
+    assert rt.srtt == pytest.approx(0.001)
+
+
+def test_a_round_trip_that_really_grew_is_learned_within_the_window():
+    rt = RoundTrip()
+    for _ in range(20):
+        rt.observe(0.001)
+    for _ in range(WINDOW):
+        rt.observe(0.6, transmissions=3)  # every answer ambiguous, all of them late
+    assert rt.srtt == pytest.approx(0.6)
+    assert rt.timeout() > 0.6
