@@ -2,14 +2,16 @@
 
 :meth:`Autopilot.step` is one tick: read the link, fly ``speedup`` times the elapsed clock
 time in sub-steps, check the ground-station heartbeat, run the transfers' timers and send
-the telemetry that is due. :meth:`Autopilot.run` ticks at ``loop_hz`` until stopped.
+the telemetry that is due. :meth:`Autopilot.run` is event-driven: it ticks when a frame
+arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as
+fast as the link carries frames (a ground station is measured, not the vehicle's clock);
+flight is integrated at least ``loop_hz`` times a second while armed.
 """
 
 from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,33 +22,14 @@ from sim.vehicle.avoidance import route
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
 from sim.vehicle.kinematics import Limits, State, step
 from sim.vehicle.link import VehicleLink, mavlink
-from sim.vehicle.mission_server import MissionServer, MissionServerConfig
+from sim.vehicle.mission_server import MissionServer
 from sim.vehicle.modes import FlightMode
 from sim.vehicle.navigator import Navigator
 from sim.vehicle.params import ParamStore
+from sim.vehicle.streams import Streams
+from sim.vehicle.vehicle import VehicleConfig
 
 __all__ = ["Autopilot", "VehicleConfig"]
-
-
-@dataclass(frozen=True)
-class VehicleConfig:
-    """A simulated vehicle; every field has a default."""
-
-    sysid: int = 1
-    compid: int = 1
-    home: tuple[float, float, float] = (39.5, -121.6, 300.0)
-    """Home and start position: lat, lon (deg), alt AMSL (m)."""
-    flavour: str = "ardupilot"
-    """``"ardupilot"`` (Copter modes, home is mission item 0) or ``"px4"``."""
-    speedup: float = 1.0
-    """Simulated seconds per clock second."""
-    loop_hz: float = 50.0
-    """Ticks per clock second in :meth:`Autopilot.run`."""
-    max_substep_s: float = 0.1
-    """Longest simulated integration step (s)."""
-    params: tuple[tuple[str, float], ...] = ()
-    """Parameter overrides, e.g. ``(("FS_GCS_TIMEOUT", 2.0),)``."""
-    mission: MissionServerConfig = field(default_factory=MissionServerConfig)
 
 
 class Autopilot:
@@ -75,7 +58,7 @@ class Autopilot:
         self.last_gcs_heartbeat: float | None = None
         self.sim_time = 0.0
         self._last_tick = clock.now()
-        self.streams = telemetry.Streams(clock.now())
+        self.streams = Streams(clock.now(), telemetry.BUILDERS)
         self.track: list[tuple[float, float, float]] | None = None
         self.server = MissionServer(
             config.sysid, config.compid, link.send, clock, config.mission,
@@ -325,12 +308,26 @@ class Autopilot:
             self.yaw = math.atan2(new.vel[0], new.vel[1])  # heading from north, clockwise
 
     # -- running -------------------------------------------------------------------------
-    def run(self, stop: threading.Event) -> None:
-        """Tick at ``loop_hz`` (wall clock) until ``stop`` is set, then close the link."""
-        period = 1.0 / self.config.loop_hz
+    def next_due(self) -> float:
+        """Clock time of the next thing to do without input: telemetry, a transfer timer,
+        a delayed frame, or (armed) the next flight tick."""
+        now = self.clock.now()
+        due = [self.streams.next_time(now)]
+        for timer in (self.server.next_due(), self.link.next_due()):
+            if timer is not None:
+                due.append(timer)
+        if self.armed:
+            due.append(self._last_tick + 1.0 / self.config.loop_hz)
+        return min(due)
+
+    def run(self, stop: threading.Event, *, idle_s: float = 0.1) -> None:
+        """Tick on every arriving frame and every timer until ``stop`` is set (checked at
+        least every ``idle_s``), then close the link."""
         try:
             while not stop.is_set():
                 self.step()
-                stop.wait(period)
+                wait = min(self.next_due() - self.clock.now(), idle_s)
+                if wait > 0:
+                    self.link.wait(wait)
         finally:
             self.link.close()

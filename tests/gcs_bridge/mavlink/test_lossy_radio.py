@@ -1,0 +1,139 @@
+"""Uploads through a lossy radio: a relay process of the tests' own between two real UDP ends.
+
+The radio (``python -m sim.vehicle.radio``) drops each datagram with probability ``loss`` in
+each direction, seeded; neither end's own loss model is involved. Every upload runs with the
+ground station's defaults and is verified by downloading it back; the vehicle is the
+simulated ArduPilot or PX4 (in a thread, event-driven) or MAVSDK's MissionRawServer.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import pytest
+
+from gcs_bridge.mavlink import GroundStation, open_link, upload_and_verify
+from mission.items import MissionType
+from mission.waypoints import waypoint_mission
+from sim.vehicle import LinkConfig, VehicleConfig, create_vehicle
+from sim.vehicle.radio import radio_process
+from tests.gcs_bridge.mavlink.helpers import waypoints
+
+pytestmark = [pytest.mark.timeout(120), pytest.mark.slow]
+
+HOME = (-35.3632621, 149.1652374, 584.0)
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def _simulated_vehicle(flavour: str) -> Iterator[tuple[int, object]]:
+    port = _free_udp_port()
+    vehicle = create_vehicle(
+        f"udpin:127.0.0.1:{port}", VehicleConfig(home=HOME, flavour=flavour), LinkConfig()
+    )
+    stop = threading.Event()
+    thread = threading.Thread(target=vehicle.run, args=(stop,), daemon=True)
+    thread.start()
+    try:
+        yield port, vehicle
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+
+
+def _mission(n: int, flavour: str) -> list:
+    points = [(HOME[0] + 1e-5 * i, HOME[1] - 2e-5 * i, 20.0 + i % 7) for i in range(n - 1)]
+    return waypoint_mission(points, home=HOME, flavour=flavour)
+
+
+def _station(port: int) -> GroundStation:
+    station = GroundStation(open_link(f"udpout:127.0.0.1:{port}"))
+    station.wait_vehicle(1, timeout=30)
+    return station
+
+
+def _upload_through_radio(flavour: str, loss: float, seed: int, items: list, kind: MissionType):
+    """Upload and verify ``items`` through a radio to a simulated vehicle; what it holds."""
+    with (
+        _simulated_vehicle(flavour) as (port, vehicle),
+        radio_process(port, loss, seed=seed) as radio,
+    ):
+        station = _station(radio)
+        try:
+            verified = upload_and_verify(station, 1, items, kind)
+        finally:
+            station.close()
+    assert verified.ok, verified.describe()
+    return list(vehicle.server.plans[kind])
+
+
+#: (flavour, items, loss, seed): every loss at both sizes, several seeds where it is cheap
+CASES = [
+    ("ardupilot", 50, 0.1, 1), ("ardupilot", 50, 0.3, 1), ("ardupilot", 50, 0.3, 2),
+    ("ardupilot", 50, 0.5, 1), ("ardupilot", 100, 0.1, 3), ("ardupilot", 100, 0.3, 3),
+    ("px4", 50, 0.3, 4), ("px4", 50, 0.5, 5), ("px4", 100, 0.1, 6),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("flavour", "n", "loss", "seed"), CASES)
+def test_mission_upload_through_a_lossy_radio_with_defaults_is_verified(flavour, n, loss, seed):
+    items = _mission(n, flavour)
+    held = _upload_through_radio(flavour, loss, seed, items, MissionType.MISSION)
+    skip = 1 if flavour == "ardupilot" else 0  # ArduPilot's item 0 is its own home
+    assert held[skip:] == items[skip:]
+
+
+def test_fence_upload_through_a_lossy_radio_is_verified():
+    items = waypoints(40, MissionType.FENCE)
+    assert _upload_through_radio("ardupilot", 0.3, 7, items, MissionType.FENCE) == items
+
+
+def test_upload_gives_up_only_when_the_vehicle_is_gone():
+    with _simulated_vehicle("ardupilot") as (port, _vehicle), radio_process(port) as radio:
+        station = _station(radio)
+    # the vehicle and the radio are gone; the station still holds its socket
+    try:
+        verified = upload_and_verify(station, 1, _mission(10, "ardupilot"), MissionType.MISSION)
+    finally:
+        station.close()
+    assert not verified.ok
+    assert "link lost" in verified.describe()
+    assert verified.elapsed_s >= station.config.transfer.link_timeout_s
+
+
+mavsdk = pytest.importorskip("mavsdk")
+
+
+# MAVSDK's MissionRawServer does not re-request when its request is lost and ignores
+# duplicate items, so each lost request costs the station's restart_after_s (3 s): 50 items
+# at 10 % took 34 s, at 30 % 53 s, at 50 % more than 120 s. Only short uploads run here.
+@pytest.mark.parametrize(("n", "loss", "seed"), [(20, 0.1, 8), (10, 0.3, 9)])
+def test_mavsdk_mission_raw_server_receives_uploads_through_a_lossy_radio(n, loss, seed):
+    from tests.gcs_bridge.mavlink.test_mavsdk_conformance import MavsdkVehicle
+
+    vehicle = MavsdkVehicle()
+    try:
+        with radio_process(vehicle.port, loss, seed=seed) as radio:
+            station = GroundStation(open_link(f"udpout:127.0.0.1:{radio}"))
+            try:
+                station.wait_vehicle(timeout=30)
+                sysid = station.telemetry.vehicles()[0].system_id
+                items = waypoints(n)
+                verified = upload_and_verify(station, sysid, items, MissionType.MISSION)
+            finally:
+                station.close()
+        assert verified.ok, verified.describe()
+        received = []
+        while not vehicle.incoming.empty():  # a restarted upload arrives once per success
+            received = vehicle.received(timeout=1)[1]
+        assert received == items
+    finally:
+        vehicle.close()
