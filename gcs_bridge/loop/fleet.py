@@ -84,7 +84,7 @@ class MavlinkFleet:
         self.link = FanoutLink(vehicles.links, self._on_message)
         station_config = StationConfig(
             link_loss_timeout_s=config.link_loss_timeout_s,
-            transfer=TransferConfig(timeout_s=1.0, item_timeout_s=0.25, max_retries=3),
+            transfer=TransferConfig(),  # RTT-adaptive; gives up when the vehicle falls silent
             command=CommandConfig(timeout_s=1.0, max_retries=3),
         )
         self.station = GroundStation(self.link, config=station_config, on_lost=self._on_lost)
