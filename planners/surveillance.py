@@ -44,10 +44,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numba
 import numpy as np
 
-from planners.mcts import MCTS, MCTSConfig
+from planners.mcts import MCTSConfig
+from planners.surveillance_uct import (
+    CompiledSearch,
+    SearchResult,
+    SearchTables,
+    expected_capture,
+)
 from sim.airspace import (
     MOVES,
     N_JOINT,
@@ -76,6 +81,7 @@ __all__ = [
 ]
 
 REWARDS = ("uncertainty", "myopic")
+_CHUNK = 32  # iterations between two looks at the clock when a time limit is set
 
 
 @dataclass(frozen=True)
@@ -174,6 +180,7 @@ class SurveillanceModel:
         self.aoa_depth = aoa_depth  # the depth at which the axes are flown; None: every depth
         # valid actions and pictures depend only on cells: one cache may serve many decisions
         self._cache = {} if cache is None else cache
+        self._origin = scenario.fire_origin
 
     def root(self, drones: tuple[Position, Position]) -> SurveillanceState:
         return SurveillanceState(0, drones, np.zeros((0, 5)))
@@ -199,8 +206,8 @@ class SurveillanceModel:
         # the second drone is paid only for what the first does not capture: exact, and
         # each window sum stays on one drone's footprint
         seen = np.concatenate([state.seen, first])
-        observed = _expected_capture(value, first, state.seen)
-        observed += _expected_capture(value, second, seen)
+        observed = expected_capture(value, first, state.seen)
+        observed += expected_capture(value, second, seen)
         flown = self.aoa_depth is None or self.aoa_depth == state.depth + 1
         reward = self.config.tau1 * observed - self.penalties(q1, q2, flown)
         nxt = SurveillanceState(state.depth + 1, (q1, q2), np.concatenate([seen, second]))
@@ -225,46 +232,23 @@ class SurveillanceModel:
         sc, cfg = self.scenario, self.config
         spec = sc.airspace
         p = cfg.tau2 if distance_m(q1, q2, spec.cell_m) <= spec.separation_m else 0.0
-        near = (distance_to_aoa_m(q, a, sc) <= spec.keepout_m for a in self.aoas for q in (q1, q2))
-        if flown and any(near):
+        if flown and (self.near_axes(q1, self.aoas) or self.near_axes(q2, self.aoas)):
             p += cfg.tau3
-        origin = sc.fire_origin
         for q in (q1, q2):
-            r, c = centre_on_fire_grid(q, sc)
-            p += cfg.tau4 * sc.cell_m * math.hypot(r - origin[0], c - origin[1])
+            p += self.approach_penalty(q)
         return p
 
+    def near_axes(self, q: Position, aoas: Sequence[AOA]) -> bool:
+        """Within D_m of one of ``aoas``, measured in 2-D (the P_m condition for one drone)."""
+        sc = self.scenario
+        return any(distance_to_aoa_m(q, a, sc) <= sc.airspace.keepout_m for a in aoas)
 
-@numba.njit(cache=True, nogil=True)
-def _expected_capture(value, now, seen):
-    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows."""
-    if now.shape[0] == 0:
-        return 0.0
-    r0, r1 = int(now[:, 0].min()), int(now[:, 1].max())
-    c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
-    if r1 <= r0 or c1 <= c0:
-        return 0.0
-    miss = np.ones((r1 - r0, c1 - c0))
-    _multiply_windows(miss, now, r0, r1, c0, c1)
-    fresh = np.ones((r1 - r0, c1 - c0))
-    _multiply_windows(fresh, seen, r0, r1, c0, c1)
-    total = 0.0
-    for i in range(r1 - r0):
-        for j in range(c1 - c0):
-            total += value[r0 + i, c0 + j] * (1.0 - miss[i, j]) * fresh[i, j]
-    return total
-
-
-@numba.njit(cache=True, nogil=True)
-def _multiply_windows(out, windows, r0, r1, c0, c1):
-    """out[x] *= 1 - f for each window (r0, r1, c0, c1, f) over the part inside the bbox."""
-    for k in range(windows.shape[0]):
-        a, b = max(int(windows[k, 0]), r0), min(int(windows[k, 1]), r1)
-        c, d = max(int(windows[k, 2]), c0), min(int(windows[k, 3]), c1)
-        keep = 1.0 - windows[k, 4]
-        for i in range(a, b):
-            for j in range(c, d):
-                out[i - r0, j - c0] *= keep
+    def approach_penalty(self, q: Position) -> float:
+        """One drone's term of P_i: tau4 times its horizontal distance (m) to the fire origin."""
+        sc = self.scenario
+        r, c = centre_on_fire_grid(q, sc)
+        origin = self._origin
+        return self.config.tau4 * sc.cell_m * math.hypot(r - origin[0], c - origin[1])
 
 
 class SurveillancePlanner:
@@ -283,6 +267,35 @@ class SurveillancePlanner:
         self.clock = clock
         self._seconds_per_step: float | None = None
         self._cache: dict[Any, np.ndarray] = {}
+        self._tables: SearchTables | None = None
+
+    def _search(
+        self,
+        problem: SurveillanceModel,
+        cfg: MCTSConfig,
+        drones: tuple[Position, Position],
+        started: float,
+    ) -> SearchResult:
+        """UCT over ``problem`` (:mod:`planners.surveillance_uct`), in chunks of iterations
+        between which the time limit is checked (one chunk when there is none)."""
+        if self._tables is None:
+            sc = self.scenario
+            self._tables = SearchTables(problem, (sc.airspace.rows, sc.airspace.cols,
+                                                  sc.airspace.levels))
+        tables = self._tables
+        tables.reach(drones, cfg.depth)
+        spec = self.scenario.airspace
+        search = CompiledSearch(
+            tables, problem.values, tables.near_axes(problem.aoas), problem.aoa_depth, cfg,
+            (self.config.tau1, self.config.tau2, self.config.tau3),
+            (spec.cell_m, spec.separation_m), drones, self.rng,
+        )
+        chunk = cfg.iterations if cfg.time_limit_s is None else _CHUNK
+        while search.iterations < cfg.iterations:
+            search.run(min(chunk, cfg.iterations - search.iterations))
+            if cfg.time_limit_s is not None and self.clock() - started >= cfg.time_limit_s:
+                break
+        return search.result()
 
     def depth_for(self, n_actions: int) -> int:
         """The deepest search whose predicted iterations leave min_visits per root action."""
@@ -316,16 +329,24 @@ class SurveillancePlanner:
             aoas = ()  # flown outside this search's horizon
         problem = SurveillanceModel(self.scenario, cfg, values, aoas, self._cache, aoa_depth)
         mcts_cfg = _with_depth(cfg.mcts, depth, self.clock() - start)
-        search = MCTS(problem, mcts_cfg, self.rng, clock=self.clock)
-        action, info = search.search(problem.root(drones))
+        searched = self.clock()
+        info = self._search(problem, mcts_cfg, drones, searched)
+        action = _recommended(info.actions, info.visits, info.q)
         steps = max(1, info.iterations * depth)
-        self._seconds_per_step = info.time_s / steps
+        self._seconds_per_step = (self.clock() - searched) / steps
         return action, {
             "surveillance_action": joint_label(action),
             "surveillance_iterations": info.iterations,
             "surveillance_depth": depth,
             "surveillance_time_s": round(self.clock() - start, 6),
         }
+
+
+def _recommended(actions: np.ndarray, visits: np.ndarray, q: np.ndarray) -> int:
+    """The root action of highest Q among those visited (as :meth:`MCTS.search`)."""
+    if len(actions) == 0:
+        raise ValueError("the root state has no valid action")
+    return int(actions[int(np.argmax(np.where(visits > 0, q, -np.inf)))])
 
 
 def _with_depth(cfg: MCTSConfig, depth: int, spent_s: float) -> MCTSConfig:

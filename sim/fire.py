@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from sim.pcg64 import NEXT_DOUBLE, state_address
+
 __all__ = ["FireState", "Suppression", "propagate", "step"]
 
 
@@ -97,19 +99,6 @@ def _batched(
     if delta.shape[1:] != burning.shape[1:] or delta.shape[0] not in (1, burning.shape[0]):
         raise ValueError(f"suppression has shape {delta.shape}, expected {burning.shape}")
     return single, burning, fuel, ignited, delta, beta
-
-
-#: PCG64's next_double: the same C function for every PCG64, called from compiled code with
-#: a generator's state address (numpy's documented way to use a BitGenerator in numba;
-#: handing numba the Generator object itself costs about 7 us a call).
-_NEXT_DOUBLE = np.random.PCG64().ctypes.next_double
-
-
-def _state_address(rng: np.random.Generator) -> int:
-    bits = rng.bit_generator
-    if not isinstance(bits, np.random.PCG64):
-        raise TypeError(f"the fire kernels draw from PCG64 generators, got {type(bits).__name__}")
-    return bits.ctypes.state_address
 
 
 def _unbatched(single: bool, burning, fuel, ignited) -> FireState:
@@ -248,7 +237,7 @@ def propagate(
     planners to roll out many small windows without a Python call per minute.
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
-    address = _state_address(rng)
+    address = state_address(rng)
     out_b, out_f, out_i = _propagate_kernel(
         burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, address
     )
@@ -268,7 +257,7 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
         for m in range(nmaps):  # map after map: the draws of step()'s single list
             n = _prepare_map(b, f, q, alpha, delta, first, out_b, out_f, m, cells, probs, 0)
             for c in range(n):
-                u[c] = _NEXT_DOUBLE(rng_state)
+                u[c] = NEXT_DOUBLE(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)
         if first:
             out_f = np.maximum(out_f - beta, 0).astype(np.int16)

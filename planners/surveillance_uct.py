@@ -1,0 +1,356 @@
+"""The surveillance search compiled: UCT over :class:`SurveillanceModel` in one numba call.
+
+:class:`planners.mcts.MCTS` over :class:`planners.surveillance.SurveillanceModel` is the
+readable definition; this is the same search, iteration for iteration and draw for draw
+(tests/planners/test_surveillance_uct.py checks the root statistics are equal), with the
+tree's parallel arrays, selection, expansion, roll-out and backup in compiled code instead
+of Python per iteration. The model enters as tables built from its own methods:
+
+- ``dest[c, m]``: the airspace cell a move leads to, -1 off the airspace (cell ids
+  ``(row * cols + col) * levels + level``); joint actions are listed from it in the order of
+  :func:`sim.airspace.valid_joint_actions`;
+- the pictures of each (cell, move) (:meth:`SurveillanceModel.pictures`), filled lazily for
+  the cells a search can reach and kept across decisions;
+- per cell the approach penalty P_i and whether it lies within D_m of an axis of advance.
+
+A node keeps its drones' cells; the path's pictures are rebuilt while descending, in the
+order of ``SurveillanceState.seen``, so every expected capture is the same sum. Random
+choices (among unvisited edges, roll-out moves) draw ``rng.integers`` through
+:mod:`sim.pcg64`, so the generator ends where the Python search leaves it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from planners.mcts import MCTSConfig
+from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
+from sim.pcg64 import integers, state_address
+
+__all__ = ["CompiledSearch", "SearchTables", "expected_capture"]
+
+
+class SearchTables:
+    """The model's geometry as arrays: moves, pictures (lazily), approach penalties."""
+
+    def __init__(self, model: Any, shape: tuple[int, int, int]) -> None:
+        rows, cols, levels = shape
+        self.shape = shape
+        self._model = model  # a SurveillanceModel: its pictures and penalty terms
+        n = rows * cols * levels
+        self.coords = np.array(
+            [(r, c, lv) for r in range(rows) for c in range(cols) for lv in range(levels)],
+            dtype=np.int64,
+        )
+        self.dest = np.full((n, N_MOVES), -1, dtype=np.int64)
+        spec = self._model.scenario.airspace
+        for i, p in enumerate(self.coords):
+            for m in range(N_MOVES):
+                q = move((int(p[0]), int(p[1]), int(p[2])), m)
+                if inside(q, spec):
+                    self.dest[i, m] = self.cell(q)
+        self.approach = np.array(
+            [self._model.approach_penalty(self.position(i)) for i in range(n)]
+        )
+        self.pic_start = np.full(n * N_MOVES, -1, dtype=np.int64)
+        self.pic_count = np.zeros(n * N_MOVES, dtype=np.int64)
+        self.windows = np.zeros((0, 5))
+        self._new: list[np.ndarray] = []
+
+    def cell(self, p: Position) -> int:
+        _, cols, levels = self.shape
+        return (p[0] * cols + p[1]) * levels + p[2]
+
+    def position(self, cell: int) -> Position:
+        r, c, lv = self.coords[cell]
+        return (int(r), int(c), int(lv))
+
+    def near_axes(self, aoas) -> np.ndarray:
+        """Per cell: within D_m of one of the axes of advance (2-D, any altitude)."""
+        n = len(self.coords)
+        if not aoas:
+            return np.zeros(n, dtype=np.bool_)
+        return np.array([self._model.near_axes(self.position(i), aoas)
+                         for i in range(n)], dtype=np.bool_)
+
+    def reach(self, drones: tuple[Position, Position], depth: int) -> None:
+        """Make sure the pictures of every move a search of ``depth`` may make are listed."""
+        frontier = {self.cell(d) for d in drones}
+        seen = set(frontier)
+        total = len(self.windows) + sum(len(w) for w in self._new)
+        for level in range(depth):
+            nxt = set()
+            for c in frontier:
+                for m in range(N_MOVES):
+                    q = int(self.dest[c, m])
+                    if q < 0:
+                        continue
+                    k = c * N_MOVES + m
+                    if self.pic_start[k] < 0:
+                        pics = self._model.pictures(self.position(c), self.position(q))
+                        self.pic_start[k] = total
+                        self.pic_count[k] = len(pics)
+                        self._new.append(pics)
+                        total += len(pics)
+                    if level + 1 < depth and q not in seen:
+                        seen.add(q)
+                        nxt.add(q)
+            frontier = nxt
+        if self._new:
+            self.windows = np.ascontiguousarray(np.concatenate([self.windows, *self._new]))
+            self._new = []
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    iterations: int
+    depth: int
+    actions: np.ndarray
+    visits: np.ndarray
+    q: np.ndarray
+
+
+class CompiledSearch:
+    """One decision's tree; ``run(k)`` adds k iterations, ``result()`` reads the root."""
+
+    def __init__(
+        self,
+        tables: SearchTables,
+        values: np.ndarray,
+        near: np.ndarray,
+        aoa_depth: int | None,
+        config: MCTSConfig,
+        weights: tuple[float, float, float],  # tau1, tau2 (P_u), tau3 (P_m)
+        separation: tuple[float, float],  # airspace cell_m, D_u
+        drones: tuple[Position, Position],
+        rng: np.random.Generator,
+    ) -> None:
+        self.tables = tables
+        self.values = np.ascontiguousarray(values, dtype=np.float64)
+        self.near = near
+        self.aoa_depth = -1 if aoa_depth is None else aoa_depth
+        self.config = config
+        self.weights = weights
+        self.separation = separation
+        self._rng = rng  # kept alive: the compiled code holds its state address
+        self.state = state_address(rng)
+        cap = config.iterations + 1
+        self.nodes = np.zeros((7, cap), dtype=np.int64)  # n, depth, first, count, c1, c2, action
+        self.nodes[3] = -1
+        self.edge_i = np.zeros((3, cap * N_JOINT), dtype=np.int64)  # action, n, child
+        self.edge_f = np.zeros((2, cap * N_JOINT))  # q, reward
+        self.counts = np.zeros(2, dtype=np.int64)  # nodes, edges
+        self.nodes[4, 0] = tables.cell(drones[0])
+        self.nodes[5, 0] = tables.cell(drones[1])
+        self.counts[0] = 1
+        self.iterations = 0
+        self.deepest = 0
+
+    def run(self, k: int) -> None:
+        t, cfg = self.tables, self.config
+        deepest = _run(
+            k, self.nodes, self.edge_i, self.edge_f, self.counts, self.values, t.dest, t.coords,
+            t.pic_start, t.pic_count, t.windows, t.approach, self.near, self.aoa_depth,
+            *self.weights, *self.separation, cfg.depth, cfg.discount, cfg.exploration,
+            self.state,
+        )
+        self.iterations += k
+        self.deepest = max(self.deepest, int(deepest))
+
+    def result(self) -> SearchResult:
+        first, count = int(self.nodes[2, 0]), int(self.nodes[3, 0])
+        edges = slice(first, first + max(count, 0))
+        return SearchResult(
+            self.iterations, self.deepest, self.edge_i[0, edges].copy(),
+            self.edge_i[1, edges].copy(), self.edge_f[0, edges].copy(),
+        )
+
+
+@numba.njit(cache=True, nogil=True)
+def expected_capture(value, now, seen):
+    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows."""
+    if now.shape[0] == 0:
+        return 0.0
+    r0, r1 = int(now[:, 0].min()), int(now[:, 1].max())
+    c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
+    if r1 <= r0 or c1 <= c0:
+        return 0.0
+    miss = np.ones((r1 - r0, c1 - c0))
+    _multiply_windows(miss, now, r0, r1, c0, c1)
+    fresh = np.ones((r1 - r0, c1 - c0))
+    _multiply_windows(fresh, seen, r0, r1, c0, c1)
+    total = 0.0
+    for i in range(r1 - r0):
+        for j in range(c1 - c0):
+            total += value[r0 + i, c0 + j] * (1.0 - miss[i, j]) * fresh[i, j]
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _multiply_windows(out, windows, r0, r1, c0, c1):
+    """out[x] *= 1 - f for each window (r0, r1, c0, c1, f) over the part inside the bbox."""
+    for k in range(windows.shape[0]):
+        a, b = max(int(windows[k, 0]), r0), min(int(windows[k, 1]), r1)
+        c, d = max(int(windows[k, 2]), c0), min(int(windows[k, 3]), c1)
+        keep = 1.0 - windows[k, 4]
+        for i in range(a, b):
+            for j in range(c, d):
+                out[i - r0, j - c0] *= keep
+
+
+@numba.njit(cache=True, nogil=True)
+def _joint_actions(dest, c1, c2, out):
+    """Joint actions 7 m1 + m2 keeping both inside and apart, as valid_joint_actions lists them."""
+    k = 0
+    for m1 in range(7):
+        q1 = dest[c1, m1]
+        if q1 < 0:
+            continue
+        for m2 in range(7):
+            q2 = dest[c2, m2]
+            if q2 >= 0 and q1 != q2:
+                out[k] = 7 * m1 + m2
+                k += 1
+    return k
+
+
+@numba.njit(cache=True, nogil=True)
+def _append(seen, n_seen, windows, start, count):
+    for i in range(count):
+        for j in range(5):
+            seen[n_seen + i, j] = windows[start + i, j]
+    return n_seen + count
+
+
+@numba.njit(cache=True, nogil=True)
+def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count, windows,
+          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m):
+    """SurveillanceModel.step from depth d: (q1, q2, reward, n_seen), pictures appended."""
+    m1, m2 = a // 7, a % 7
+    q1, q2 = dest[c1, m1], dest[c2, m2]
+    k1, k2 = c1 * 7 + m1, c2 * 7 + m2
+    s1, n1 = pic_start[k1], pic_count[k1]
+    s2, n2 = pic_start[k2], pic_count[k2]
+    observed = expected_capture(value, windows[s1:s1 + n1], seen[:n_seen])
+    n_seen = _append(seen, n_seen, windows, s1, n1)
+    observed += expected_capture(value, windows[s2:s2 + n2], seen[:n_seen])
+    n_seen = _append(seen, n_seen, windows, s2, n2)
+    flown = aoa_depth < 0 or aoa_depth == d + 1
+    dr = coords[q1, 0] - coords[q2, 0]
+    dc = coords[q1, 1] - coords[q2, 1]
+    dl = coords[q1, 2] - coords[q2, 2]
+    p = tau2 if cell_m * math.sqrt(float(dr * dr + dc * dc + dl * dl)) <= sep_m else 0.0
+    if flown and (near[q1] or near[q2]):
+        p += tau3
+    p += approach[q1]
+    p += approach[q2]
+    return q1, q2, tau1 * observed - p, n_seen
+
+
+@numba.njit(cache=False, nogil=True)
+def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_count, windows,
+         approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, depth, discount,
+         exploration, state):
+    """k iterations of MCTS._simulate on the closed-loop tree; returns the deepest node depth."""
+    n_values = values.shape[0]
+    seen = np.empty((2 * depth * max(1, pic_count.max()), 5))  # the path's pictures
+    path = np.empty(depth + 1, dtype=np.int64)
+    buf = np.empty(N_JOINT, dtype=np.int64)
+    unvisited = np.empty(N_JOINT, dtype=np.int64)
+    deepest = 0
+    for _ in range(k):
+        node = 0
+        c1, c2 = nodes[4, 0], nodes[5, 0]
+        n_seen = 0
+        n_path = 0
+        tail = 0.0
+        for level in range(depth):
+            if nodes[3, node] < 0:  # list the node's actions as edges
+                n_act = _joint_actions(dest, c1, c2, buf) if nodes[1, node] < n_values else 0
+                first = counts[1]
+                for i in range(n_act):
+                    edge_i[0, first + i] = buf[i]
+                    edge_i[1, first + i] = 0
+                    edge_i[2, first + i] = -1
+                    edge_f[0, first + i] = 0.0
+                    edge_f[1, first + i] = 0.0
+                nodes[2, node] = first
+                nodes[3, node] = n_act
+                counts[1] = first + n_act
+            first, count = nodes[2, node], nodes[3, node]
+            if count == 0:
+                break
+            # select: an unvisited edge at random, else the UCB maximum (first of ties)
+            n_unv = 0
+            for e in range(first, first + count):
+                if edge_i[1, e] == 0:
+                    unvisited[n_unv] = e
+                    n_unv += 1
+            if n_unv:
+                edge = unvisited[integers(state, n_unv)]
+            else:
+                log_n = math.log(max(nodes[0, node], 1))
+                edge, best = first, -np.inf
+                for e in range(first, first + count):
+                    ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
+                    if ucb > best:
+                        edge, best = e, ucb
+            path[n_path] = edge
+            n_path += 1
+            a = edge_i[0, edge]
+            child = edge_i[2, edge]
+            if child < 0:  # expand, then roll out to the horizon
+                q1, q2, reward, n_seen = _step(
+                    values[level], level, c1, c2, a, seen, n_seen, dest, coords, pic_start,
+                    pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3, cell_m,
+                    sep_m)
+                edge_f[1, edge] = reward
+                child = counts[0]
+                counts[0] = child + 1
+                nodes[0, child] = 0
+                nodes[1, child] = level + 1
+                nodes[3, child] = -1
+                nodes[4, child] = q1
+                nodes[5, child] = q2
+                nodes[6, child] = a
+                edge_i[2, edge] = child
+                weight = 1.0
+                r1, r2, d = q1, q2, level + 1
+                for _s in range(depth - level - 1):
+                    n_act = _joint_actions(dest, r1, r2, buf) if d < n_values else 0
+                    if n_act == 0:
+                        break
+                    ra = buf[integers(state, n_act)]
+                    r1, r2, reward, n_seen = _step(
+                        values[d], d, r1, r2, ra, seen, n_seen, dest, coords, pic_start,
+                        pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3,
+                        cell_m, sep_m)
+                    tail += weight * reward
+                    weight *= discount
+                    d += 1
+                node = child
+                break
+            # a cached transition: the child's cells, this move's pictures added to the path
+            m1, m2 = a // 7, a % 7
+            k1, k2 = c1 * 7 + m1, c2 * 7 + m2
+            n_seen = _append(seen, n_seen, windows, pic_start[k1], pic_count[k1])
+            n_seen = _append(seen, n_seen, windows, pic_start[k2], pic_count[k2])
+            c1, c2 = nodes[4, child], nodes[5, child]
+            node = child
+        # back up the discounted return along the path
+        g = tail
+        nodes[0, 0] += 1
+        for i in range(n_path - 1, -1, -1):
+            e = path[i]
+            g = edge_f[1, e] + discount * g
+            edge_i[1, e] += 1
+            edge_f[0, e] += (g - edge_f[0, e]) / edge_i[1, e]
+            nodes[0, edge_i[2, e]] += 1
+        deepest = max(deepest, nodes[1, node])
+    return deepest
+

@@ -1,0 +1,75 @@
+"""The compiled surveillance search is MCTS over SurveillanceModel, draw for draw."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planners.mcts import MCTS, MCTSConfig
+from planners.surveillance import SurveillanceConfig, SurveillanceModel
+from planners.surveillance_uct import CompiledSearch, SearchTables, _joint_actions
+from sim.airspace import valid_joint_actions
+from sim.scenario import load_case
+
+SC = load_case(1, "moderate")
+SPEC = SC.airspace
+SHAPE = (SPEC.rows, SPEC.cols, SPEC.levels)
+CFG = SurveillanceConfig()
+TABLES = SearchTables(SurveillanceModel(SC, CFG, np.zeros((3, *SC.shape))), SHAPE)
+
+positions = st.tuples(
+    st.integers(0, SPEC.rows - 1), st.integers(0, SPEC.cols - 1), st.integers(0, SPEC.levels - 1)
+)
+
+
+def _values(seed: int, depth: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    v = rng.random((depth, *SC.shape))
+    v[:, :, :30] = 0.0  # some footprints see nothing of value
+    return v
+
+
+def _both(drones, values, aoas=(), aoa_depth=None, iterations=300, seed=7):
+    depth = len(values)
+    cfg = MCTSConfig(iterations=iterations, time_limit_s=None, depth=depth)
+    model = SurveillanceModel(SC, CFG, values, aoas, aoa_depth=aoa_depth)
+    ref_rng = np.random.default_rng(seed)
+    _, info = MCTS(model, cfg, ref_rng).search(model.root(drones))
+    TABLES.reach(drones, depth)
+    rng = np.random.default_rng(seed)
+    search = CompiledSearch(TABLES, values, TABLES.near_axes(model.aoas), aoa_depth, cfg,
+                            (CFG.tau1, CFG.tau2, CFG.tau3), (SPEC.cell_m, SPEC.separation_m),
+                            drones, rng)
+    search.run(iterations // 3)
+    search.run(iterations - iterations // 3)  # in two chunks, as under a time limit
+    return info, search.result(), ref_rng, rng
+
+
+@settings(max_examples=40, deadline=None)
+@given(positions, positions)
+def test_joint_actions_are_listed_as_valid_joint_actions_lists_them(p1, p2):
+    out = np.empty(49, dtype=np.int64)
+    k = _joint_actions(TABLES.dest, TABLES.cell(p1), TABLES.cell(p2), out)
+    assert out[:k].tolist() == valid_joint_actions(p1, p2, SPEC)
+
+
+@pytest.mark.parametrize(
+    ("drones", "depth", "aoas", "aoa_depth"),
+    [
+        (((0, 0, 3), (0, 9, 3)), 3, (), None),
+        (((5, 4, 0), (5, 5, 6)), 3, (((50.0, 0.0), (50.0, 60.0)),), 2),
+        (((4, 4, 3), (4, 5, 3)), 2, (((40.0, 40.0), (60.0, 70.0)),), None),
+        (((9, 9, 6), (8, 9, 6)), 1, (), None),
+    ],
+)
+def test_the_compiled_search_has_the_root_statistics_and_draws_of_mcts(
+    drones, depth, aoas, aoa_depth
+):
+    info, result, ref_rng, rng = _both(drones, _values(depth, depth), aoas, aoa_depth)
+    assert result.actions.tolist() == info.actions.tolist()
+    assert result.visits.tolist() == info.visits.tolist()
+    assert result.q.tolist() == info.q.tolist()  # bit for bit
+    assert result.depth == info.depth and result.iterations == info.iterations
+    assert rng.random() == ref_rng.random()  # the generator is left in the same state
