@@ -173,34 +173,80 @@ class CompiledSearch:
 
 @numba.njit(cache=True, nogil=True)
 def expected_capture(value, now, seen):
-    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows."""
+    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows.
+
+    Per cell, P = (1 - prod over now's windows of (1 - f)) * prod over seen's of (1 - f),
+    the products taken in window order and the sum in row-major order over now's bounding
+    box. Cells no window of ``now`` covers add exactly 0 and are skipped; along a row the
+    windows' column edges cut it into segments over which both products are constant, so
+    each product is formed once per segment (the same factors in the same order: the same
+    float as forming it per cell).
+    """
     if now.shape[0] == 0:
         return 0.0
     r0, r1 = int(now[:, 0].min()), int(now[:, 1].max())
     c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
     if r1 <= r0 or c1 <= c0:
         return 0.0
-    miss = np.ones((r1 - r0, c1 - c0))
-    _multiply_windows(miss, now, r0, r1, c0, c1)
-    fresh = np.ones((r1 - r0, c1 - c0))
-    _multiply_windows(fresh, seen, r0, r1, c0, c1)
+    n_now, n_seen = now.shape[0], seen.shape[0]
+    rows_now = np.empty(n_now, np.int64)
+    rows_seen = np.empty(n_seen, np.int64)
+    cuts = np.empty(2 * (n_now + n_seen) + 2, np.int64)
     total = 0.0
-    for i in range(r1 - r0):
-        for j in range(c1 - c0):
-            total += value[r0 + i, c0 + j] * (1.0 - miss[i, j]) * fresh[i, j]
+    for i in range(r0, r1):
+        k_now = 0
+        for k in range(n_now):
+            if now[k, 0] <= i < now[k, 1] and now[k, 3] > now[k, 2]:
+                rows_now[k_now] = k
+                k_now += 1
+        if k_now == 0:
+            continue
+        k_seen = 0
+        for k in range(n_seen):
+            if seen[k, 0] <= i < seen[k, 1] and seen[k, 3] > seen[k, 2]:
+                rows_seen[k_seen] = k
+                k_seen += 1
+        n_cuts = _add_cut(cuts, 0, c0, c0, c1)
+        n_cuts = _add_cut(cuts, n_cuts, c1, c0, c1)
+        for k in rows_now[:k_now]:
+            n_cuts = _add_cut(cuts, n_cuts, int(now[k, 2]), c0, c1)
+            n_cuts = _add_cut(cuts, n_cuts, int(now[k, 3]), c0, c1)
+        for k in rows_seen[:k_seen]:
+            n_cuts = _add_cut(cuts, n_cuts, int(seen[k, 2]), c0, c1)
+            n_cuts = _add_cut(cuts, n_cuts, int(seen[k, 3]), c0, c1)
+        for s in range(n_cuts - 1):
+            a, b = cuts[s], cuts[s + 1]
+            miss = 1.0
+            for k in rows_now[:k_now]:
+                if now[k, 2] <= a < now[k, 3]:
+                    miss *= 1.0 - now[k, 4]
+            if miss == 1.0:
+                continue  # not captured now (or never captured): adds exactly 0
+            fresh = 1.0
+            for k in rows_seen[:k_seen]:
+                if seen[k, 2] <= a < seen[k, 3]:
+                    fresh *= 1.0 - seen[k, 4]
+            hit = 1.0 - miss
+            for j in range(a, b):
+                total += value[i, j] * hit * fresh
     return total
 
 
 @numba.njit(cache=True, nogil=True)
-def _multiply_windows(out, windows, r0, r1, c0, c1):
-    """out[x] *= 1 - f for each window (r0, r1, c0, c1, f) over the part inside the bbox."""
-    for k in range(windows.shape[0]):
-        a, b = max(int(windows[k, 0]), r0), min(int(windows[k, 1]), r1)
-        c, d = max(int(windows[k, 2]), c0), min(int(windows[k, 3]), c1)
-        keep = 1.0 - windows[k, 4]
-        for i in range(a, b):
-            for j in range(c, d):
-                out[i - r0, j - c0] *= keep
+def _add_cut(cuts, n, c, lo, hi):
+    """Insert column ``c`` (clipped to [lo, hi]) into the sorted, distinct ``cuts[:n]``."""
+    c = min(max(c, lo), hi)
+    pos = n
+    for k in range(n):
+        if cuts[k] == c:
+            return n
+        if cuts[k] > c:
+            pos = k
+            break
+    for k in range(n, pos, -1):
+        cuts[k] = cuts[k - 1]
+    cuts[pos] = c
+    return n + 1
 
 
 @numba.njit(cache=True, nogil=True)

@@ -9,7 +9,12 @@ from hypothesis import strategies as st
 
 from planners.mcts import MCTS, MCTSConfig
 from planners.surveillance import SurveillanceConfig, SurveillanceModel
-from planners.surveillance_uct import CompiledSearch, SearchTables, _joint_actions
+from planners.surveillance_uct import (
+    CompiledSearch,
+    SearchTables,
+    _joint_actions,
+    expected_capture,
+)
 from sim.airspace import valid_joint_actions
 from sim.scenario import load_case
 
@@ -73,3 +78,44 @@ def test_the_compiled_search_has_the_root_statistics_and_draws_of_mcts(
     assert result.q.tolist() == info.q.tolist()  # bit for bit
     assert result.depth == info.depth and result.iterations == info.iterations
     assert rng.random() == ref_rng.random()  # the generator is left in the same state
+
+
+def _capture_oracle(value, now, seen):
+    """expected_capture as first written: dense products over the bounding box, then a sum."""
+    if len(now) == 0:
+        return 0.0
+    r0, r1 = int(now[:, 0].min()), int(now[:, 1].max())
+    c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
+    if r1 <= r0 or c1 <= c0:
+        return 0.0
+    miss, fresh = np.ones((r1 - r0, c1 - c0)), np.ones((r1 - r0, c1 - c0))
+    for out, windows in ((miss, now), (fresh, seen)):
+        for w in windows:
+            a, b = max(int(w[0]), r0), min(int(w[1]), r1)
+            c, d = max(int(w[2]), c0), min(int(w[3]), c1)
+            for i in range(a, b):
+                for j in range(c, d):
+                    out[i - r0, j - c0] *= 1.0 - w[4]
+    total = 0.0
+    for i in range(r1 - r0):
+        for j in range(c1 - c0):
+            total += value[r0 + i, c0 + j] * (1.0 - miss[i, j]) * fresh[i, j]
+    return total
+
+
+windows = st.lists(
+    st.tuples(st.integers(0, 40), st.integers(0, 12), st.integers(0, 40), st.integers(0, 12),
+              st.sampled_from([0.0, 0.25, 0.4444444444444444, 1.0, 0.1])).map(
+        lambda w: (w[0], w[0] + w[1], w[2], w[2] + w[3], w[4])),
+    max_size=8,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(windows, windows, st.integers(0, 2**31))
+def test_expected_capture_is_bit_for_bit_the_dense_sum(now, seen, seed):
+    value = np.random.default_rng(seed).random((60, 60))
+    value[value < 0.2] = 0.0
+    a = np.array(now, dtype=np.float64).reshape(-1, 5)
+    b = np.array(seen, dtype=np.float64).reshape(-1, 5)
+    assert expected_capture(value, a, b) == _capture_oracle(value, a, b)
