@@ -283,10 +283,10 @@ class SurveillancePlanner:
             self._tables = SearchTables(problem, (sc.airspace.rows, sc.airspace.cols,
                                                   sc.airspace.levels))
         tables = self._tables
-        tables.reach(drones, cfg.depth)
+        reached = tables.reach(drones, cfg.depth)
         spec = self.scenario.airspace
         search = CompiledSearch(
-            tables, problem.values, tables.near_axes(problem.aoas), problem.aoa_depth, cfg,
+            tables, problem.values, tables.near_axes(problem.aoas, reached), problem.aoa_depth, cfg,
             (self.config.tau1, self.config.tau2, self.config.tau3),
             (spec.cell_m, spec.separation_m), drones, self.rng,
         )

@@ -70,18 +70,21 @@ class SearchTables:
         r, c, lv = self.coords[cell]
         return (int(r), int(c), int(lv))
 
-    def near_axes(self, aoas) -> np.ndarray:
-        """Per cell: within D_m of one of the axes of advance (2-D, any altitude)."""
-        n = len(self.coords)
-        if not aoas:
-            return np.zeros(n, dtype=np.bool_)
-        return np.array([self._model.near_axes(self.position(i), aoas)
-                         for i in range(n)], dtype=np.bool_)
+    def near_axes(self, aoas, cells: set[int]) -> np.ndarray:
+        """Per cell: within D_m of one of the axes of advance (2-D, any altitude); only
+        ``cells`` (those a search can reach) are looked at, the others are left False."""
+        out = np.zeros(len(self.coords), dtype=np.bool_)
+        if aoas:
+            for i in cells:
+                out[i] = self._model.near_axes(self.position(i), aoas)
+        return out
 
-    def reach(self, drones: tuple[Position, Position], depth: int) -> None:
-        """Make sure the pictures of every move a search of ``depth`` may make are listed."""
+    def reach(self, drones: tuple[Position, Position], depth: int) -> set[int]:
+        """List the pictures of every move a search of ``depth`` may make; returns the cells
+        its moves can lead to."""
         frontier = {self.cell(d) for d in drones}
         seen = set(frontier)
+        reached: set[int] = set()
         total = len(self.windows) + sum(len(w) for w in self._new)
         for level in range(depth):
             nxt = set()
@@ -90,6 +93,7 @@ class SearchTables:
                     q = int(self.dest[c, m])
                     if q < 0:
                         continue
+                    reached.add(q)
                     k = c * N_MOVES + m
                     if self.pic_start[k] < 0:
                         pics = self._model.pictures(self.position(c), self.position(q))
@@ -104,6 +108,7 @@ class SearchTables:
         if self._new:
             self.windows = np.ascontiguousarray(np.concatenate([self.windows, *self._new]))
             self._new = []
+        return reached
 
 
 @dataclass(frozen=True)
@@ -142,8 +147,9 @@ class CompiledSearch:
         cap = config.iterations + 1
         self.nodes = np.zeros((7, cap), dtype=np.int64)  # n, depth, first, count, c1, c2, action
         self.nodes[3] = -1
-        self.edge_i = np.zeros((3, cap * N_JOINT), dtype=np.int64)  # action, n, child
-        self.edge_f = np.zeros((2, cap * N_JOINT))  # q, reward
+        # written when a node's actions are listed
+        self.edge_i = np.empty((3, cap * N_JOINT), dtype=np.int64)  # action, n, child
+        self.edge_f = np.empty((2, cap * N_JOINT))  # q, reward
         self.counts = np.zeros(2, dtype=np.int64)  # nodes, edges
         self.nodes[4, 0] = tables.cell(drones[0])
         self.nodes[5, 0] = tables.cell(drones[1])

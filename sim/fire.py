@@ -113,29 +113,41 @@ def step(
     alpha: int,
     rng: np.random.Generator,
     suppression: Suppression | None = None,
+    wind: np.ndarray | None = None,
 ) -> FireState:
-    """One minute of fire: a new state, ``state`` untouched. ``q`` is 1 - p, (8, H, W)."""
+    """One minute of fire: a new state, ``state`` untouched. ``q`` is 1 - p, (8, H, W).
+
+    With ``wind`` (8,) given, ``q`` holds the static factors instead
+    (:func:`sim.kernels.static_factors`) and the kernel forms ``1 - clip(q * wind, 0, 1)``
+    (:func:`sim.kernels.survival`, the same floats) only at the cells it visits: a new wind
+    then costs nothing outside the fire.
+    """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
     out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
     has_delta = suppression is not None
-    n, cells, probs = _prepare(burning, fuel, q, int(alpha), delta, has_delta, out_b, out_f)
+    w = _NO_WIND if wind is None else np.ascontiguousarray(wind, dtype=np.float64)
+    n, cells, probs = _prepare(burning, fuel, q, w, wind is not None, int(alpha), delta,
+                               has_delta, out_b, out_f)
     _apply(n, cells, probs, rng.random(n), out_b, out_i)
     if has_delta:
         out_f = np.maximum(out_f - beta, 0).astype(np.int16)
     return _unbatched(single, out_b, out_f, out_i)
 
 
+_NO_WIND = np.ones(8)
+
+
 @numba.njit(cache=True, nogil=True)
-def _prepare(burning, fuel, q, alpha, delta, has_delta, out_b, out_f):
+def _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f):
     """Every map's cells to draw for, listed map after map: (n, cells, probs)."""
     nmaps, rows, cols = burning.shape
     cells = np.empty((nmaps * rows * cols, 3), np.int32)
     probs = np.empty(nmaps * rows * cols)
     n = 0
     for b in range(nmaps):
-        n = _prepare_map(
-            burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n
-        )
+        rmin, rmax, cmin, cmax = _bbox(burning, b)
+        n = _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b,
+                         out_f, b, cells, probs, n, rmin, rmax, cmin, cmax)
     return n, cells, probs
 
 
@@ -154,18 +166,27 @@ def _bbox(burning, b):
     return rmin, rmax, cmin, cmax
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _q(q, wind, has_wind, d, i, j):
+    """1 - p of direction d at (i, j): from q itself, or from static factors and the wind."""
+    if not has_wind:
+        return q[d, i, j]
+    return 1.0 - min(max(q[d, i, j] * wind[d], 0.0), 1.0)
+
+
 @numba.njit(cache=True, nogil=True)
-def _prepare_map(burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n):
+def _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f, b,
+                 cells, probs, n, rmin, rmax, cmin, cmax):
     """The deterministic half of a step on map ``b``; returns the new length of the list.
 
-    Writes burn-outs and fuel use into ``out_*`` (copies of the inputs) and appends to
-    ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that burn next
-    minute iff their uniform draw is below their prob. Only the bounding box of the burning
-    cells, plus one cell around, is visited: a non-burning cell is listed only when a
-    neighbour burns, a burning one only when delta < 1 (a suppression minute).
+    Writes burn-outs and fuel use into ``out_*`` (equal to the inputs on the visited cells)
+    and appends to ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that
+    burn next minute iff their uniform draw is below their prob. Only the bounding box of
+    the burning cells (rmin..rmax, cmin..cmax), plus one cell around, is visited: a
+    non-burning cell is listed only when a neighbour burns, a burning one only when
+    delta < 1 (a suppression minute).
     """
     rows, cols = burning.shape[1], burning.shape[2]
-    rmin, rmax, cmin, cmax = _bbox(burning, b)
     db = b if delta.shape[0] > 1 else 0  # a single suppression map serves every map
     for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
         for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
@@ -188,22 +209,22 @@ def _prepare_map(burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cel
             prod = 1.0
             if i > 0:
                 if left and burning[b, i - 1, j - 1]:
-                    prod *= q[0, i, j]
+                    prod *= _q(q, wind, has_wind, 0, i, j)
                 if burning[b, i - 1, j]:
-                    prod *= q[1, i, j]
+                    prod *= _q(q, wind, has_wind, 1, i, j)
                 if right and burning[b, i - 1, j + 1]:
-                    prod *= q[2, i, j]
+                    prod *= _q(q, wind, has_wind, 2, i, j)
             if left and burning[b, i, j - 1]:
-                prod *= q[3, i, j]
+                prod *= _q(q, wind, has_wind, 3, i, j)
             if right and burning[b, i, j + 1]:
-                prod *= q[4, i, j]
+                prod *= _q(q, wind, has_wind, 4, i, j)
             if i < rows - 1:
                 if left and burning[b, i + 1, j - 1]:
-                    prod *= q[5, i, j]
+                    prod *= _q(q, wind, has_wind, 5, i, j)
                 if burning[b, i + 1, j]:
-                    prod *= q[6, i, j]
+                    prod *= _q(q, wind, has_wind, 6, i, j)
                 if right and burning[b, i + 1, j + 1]:
-                    prod *= q[7, i, j]
+                    prod *= _q(q, wind, has_wind, 7, i, j)
             p = d * (1.0 - prod)
             if p > 0.0:
                 cells[n, 0], cells[n, 1], cells[n, 2] = b, i, j
@@ -246,20 +267,57 @@ def propagate(
 
 @numba.njit(cache=False, nogil=True)  # numba cannot cache code that holds a ctypes pointer
 def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
+    """``steps`` of :func:`step` on two buffers that take turns as input and output.
+
+    A step changes only the burning cells' bounding box plus one (the fuel everywhere in a
+    drop minute), so before a step the output buffer is brought level with the input only
+    over what the previous step changed, and the next bounding box is found inside the box
+    just visited, instead of copying and scanning whole maps every minute.
+    """
     nmaps, rows, cols = burning.shape
     cells = np.empty((rows * cols, 3), np.int32)
     probs = np.empty(rows * cols)
     u = np.empty(rows * cols)
     b, f, ig = burning.copy(), fuel.copy(), ignited.copy()
+    ob, of, oi = burning.copy(), fuel.copy(), ignited.copy()
+    box = np.empty((nmaps, 4), np.int64)  # the burning cells' bounding box, per map
+    dirty = np.empty((nmaps, 4), np.int64)  # where the buffers differ, per map
+    for m in range(nmaps):
+        rmin, rmax, cmin, cmax = _bbox(b, m)
+        box[m, 0], box[m, 1], box[m, 2], box[m, 3] = rmin, rmax, cmin, cmax
+        dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = 0, 0, 0, 0
     for s in range(steps):
-        out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
         first = has_delta and s == 0
         for m in range(nmaps):  # map after map: the draws of step()'s single list
-            n = _prepare_map(b, f, q, alpha, delta, first, out_b, out_f, m, cells, probs, 0)
+            r0, r1, c0, c1 = dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3]
+            ob[m, r0:r1, c0:c1] = b[m, r0:r1, c0:c1]
+            of[m, r0:r1, c0:c1] = f[m, r0:r1, c0:c1]
+            oi[m, r0:r1, c0:c1] = ig[m, r0:r1, c0:c1]
+            rmin, rmax, cmin, cmax = box[m, 0], box[m, 1], box[m, 2], box[m, 3]
+            n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, ob, of, m, cells,
+                             probs, 0, rmin, rmax, cmin, cmax)
             for c in range(n):
                 u[c] = NEXT_DOUBLE(rng_state)
-            _apply(n, cells, probs, u, out_b, out_i)
+            _apply(n, cells, probs, u, ob, oi)
+            v0, v1 = max(rmin - 1, 0), min(rmax + 2, rows)
+            w0, w1 = max(cmin - 1, 0), min(cmax + 2, cols)
+            if v1 <= v0 or w1 <= w0:
+                v0, v1, w0, w1 = 0, 0, 0, 0
+            dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = v0, v1, w0, w1
+            nr0, nr1, nc0, nc1 = rows, -1, cols, -1
+            for i in range(v0, v1):
+                for j in range(w0, w1):
+                    if ob[m, i, j]:
+                        nr0, nr1 = min(nr0, i), max(nr1, i)
+                        nc0, nc1 = min(nc0, j), max(nc1, j)
+            box[m, 0], box[m, 1], box[m, 2], box[m, 3] = nr0, nr1, nc0, nc1
         if first:
-            out_f = np.maximum(out_f - beta, 0).astype(np.int16)
-        b, f, ig = out_b, out_f, out_i
+            db = beta.shape[0] > 1
+            for m in range(nmaps):
+                bm = m if db else 0
+                for i in range(rows):
+                    for j in range(cols):
+                        of[m, i, j] = max(of[m, i, j] - beta[bm, i, j], 0)
+                dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = 0, rows, 0, cols
+        b, f, ig, ob, of, oi = ob, of, oi, b, f, ig
     return b, f, ig

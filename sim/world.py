@@ -23,7 +23,10 @@ class FireModel:
     """Fire propagation over a scenario with a wind history.
 
     ``frozen_at`` fixes the wind at one minute for every step (a planner knows the wind
-    now, not the wind to come). Survival kernels are cached per distinct wind.
+    now, not the wind to come). :meth:`step` hands the kernel the static factors and the
+    minute's 8 wind factors, so the kernel forms 1 - p only at the cells it visits (the wind
+    changes every minute); :meth:`q`, the full survival kernels (for the suppression
+    planner's windows), is cached per distinct wind.
     """
 
     def __init__(self, scenario: Scenario, wind: WindSeries, frozen_at: int | None = None):
@@ -32,6 +35,7 @@ class FireModel:
         self.frozen_at = frozen_at
         self._static = kernels.static_factors(scenario)
         self._cache: dict[tuple[float, float], np.ndarray] = {}
+        self._winds: dict[tuple[float, float], np.ndarray] = {}
 
     def frozen(self, t: int) -> FireModel:
         """The same model with the wind of minute ``t`` for ever after (shares the cache)."""
@@ -39,17 +43,26 @@ class FireModel:
         other.frozen_at = t
         return other
 
-    def q(self, t: int) -> np.ndarray:
-        """Survival kernels 1 - p(x, x'), (8, H, W), for minute ``t``."""
-        direction, speed = self.wind.at(t if self.frozen_at is None else self.frozen_at)
-        key = (direction, speed)
-        q = self._cache.get(key)
-        if q is None:
+    def wind_factors(self, t: int) -> np.ndarray:
+        """w per direction (8,) for minute ``t`` (cached per distinct wind)."""
+        key = self.wind.at(t if self.frozen_at is None else self.frozen_at)
+        w = self._winds.get(key)
+        if w is None:
             f = self.scenario.fire
             w = kernels.wind_factors(
-                direction, speed * self.scenario.spread.wind_factor, f.wind_c1, f.wind_c2
+                key[0], key[1] * self.scenario.spread.wind_factor, f.wind_c1, f.wind_c2
             )
-            q = kernels.survival(self._static, w)
+            if len(self._winds) > 4096:
+                self._winds.clear()
+            self._winds[key] = w
+        return w
+
+    def q(self, t: int) -> np.ndarray:
+        """Survival kernels 1 - p(x, x'), (8, H, W), for minute ``t``."""
+        key = self.wind.at(t if self.frozen_at is None else self.frozen_at)
+        q = self._cache.get(key)
+        if q is None:
+            q = kernels.survival(self._static, self.wind_factors(t))
             if len(self._cache) > 256:
                 self._cache.clear()
             self._cache[key] = q
@@ -62,7 +75,8 @@ class FireModel:
         rng: np.random.Generator,
         suppression: Suppression | None = None,
     ) -> FireState:
-        return fire.step(state, self.q(t), self.scenario.fire.alpha, rng, suppression)
+        return fire.step(state, self._static, self.scenario.fire.alpha, rng, suppression,
+                         wind=self.wind_factors(t))
 
     def propagate(
         self, state: FireState, t: int, steps: int, rng: np.random.Generator

@@ -42,9 +42,9 @@ def _both(drones, values, aoas=(), aoa_depth=None, iterations=300, seed=7):
     model = SurveillanceModel(SC, CFG, values, aoas, aoa_depth=aoa_depth)
     ref_rng = np.random.default_rng(seed)
     _, info = MCTS(model, cfg, ref_rng).search(model.root(drones))
-    TABLES.reach(drones, depth)
+    reached = TABLES.reach(drones, depth)
     rng = np.random.default_rng(seed)
-    search = CompiledSearch(TABLES, values, TABLES.near_axes(model.aoas), aoa_depth, cfg,
+    search = CompiledSearch(TABLES, values, TABLES.near_axes(model.aoas, reached), aoa_depth, cfg,
                             (CFG.tau1, CFG.tau2, CFG.tau3), (SPEC.cell_m, SPEC.separation_m),
                             drones, rng)
     search.run(iterations // 3)

@@ -30,3 +30,25 @@ def test_propagate_matches_repeated_steps_with_suppression_in_the_first_minute()
         state.burning.sum()
         == world.model.propagate(world.ignition(), 0, 20, np.random.default_rng(0)).burning.sum()
     )
+
+
+def test_propagate_matches_repeated_steps_on_batches_whose_fires_grow_shrink_and_go_out():
+    sc = load_case(1, "rapid")
+    world = World.create(sc, 3)
+    grown = world.model.propagate(world.ignition(), 0, 25, np.random.default_rng(1))
+    q = world.model.q(25)
+    for seed, alpha, steps in ((0, 1, 12), (1, 4, 9), (2, 9, 6)):
+        rng = np.random.default_rng(seed)
+        low_fuel = np.minimum(grown.fuel, rng.integers(1, 12, grown.fuel.shape)).astype(np.int16)
+        state = fire.FireState(grown.burning, low_fuel, grown.ignited).batch(3)
+        drops = [Drop(48 + k, 50 - k, k % 2) for k in range(3)]
+        per_map = [suppression_for([d], sc) for d in drops]
+        sup = fire.Suppression(np.stack([s.delta for s in per_map]),
+                               np.stack([s.beta for s in per_map]))
+        step_rng = np.random.default_rng(seed)
+        expected = fire.step(state, q, alpha, step_rng, sup)
+        for _ in range(steps - 1):
+            expected = fire.step(expected, q, alpha, step_rng)
+        got = fire.propagate(state, q, alpha, steps, np.random.default_rng(seed), sup)
+        for name in ("burning", "fuel", "ignited"):
+            np.testing.assert_array_equal(getattr(got, name), getattr(expected, name))
