@@ -122,7 +122,9 @@ class Tree:
     """Preallocated parallel arrays; ``grow`` doubles them when full.
 
     Nodes: ``node_n`` visits, ``node_depth``, ``node_first``/``node_count`` the edge range
-    (count -1 until the node's actions are listed), ``node_state`` (closed loop only).
+    (count -1 until the node's actions are listed), ``node_state`` (closed loop only),
+    ``node_unvisited`` its edges not yet visited, in order (an edge selected is visited in
+    the same iteration's backup, so selection pops it).
     Edges: ``edge_action``, ``edge_n``, ``edge_q``, ``edge_reward``, ``edge_child``.
     """
 
@@ -134,6 +136,7 @@ class Tree:
         self.node_first = np.zeros(capacity, np.int64)
         self.node_count = np.full(capacity, -1, np.int64)
         self.node_state: list[Any] = []
+        self.node_unvisited: list[list[int]] = []
         self.edge_action = np.zeros(capacity, np.int64)
         self.edge_n = np.zeros(capacity, np.int64)
         self.edge_q = np.zeros(capacity)
@@ -149,6 +152,7 @@ class Tree:
         self.n_nodes += 1
         self.node_depth[i] = depth
         self.node_state.append(state)
+        self.node_unvisited.append([])
         return i
 
     def add_edges(self, node: int, actions: np.ndarray) -> None:
@@ -161,6 +165,7 @@ class Tree:
         self.edge_action[first : first + k] = actions
         self.node_first[node] = first
         self.node_count[node] = k
+        self.node_unvisited[node] = list(range(first, first + k))
         self.n_edges += k
 
     def edges(self, node: int) -> slice:
@@ -251,10 +256,10 @@ class MCTS(Generic[S]):
         return int(tree.node_depth[node])
 
     def _select(self, tree: Tree, node: int, edges: slice) -> int:
+        unvisited = tree.node_unvisited[node]
+        if unvisited:
+            return unvisited.pop(int(self.rng.integers(len(unvisited))))
         n = tree.edge_n[edges]
-        unvisited = np.flatnonzero(n == 0)
-        if len(unvisited):
-            return edges.start + int(unvisited[self.rng.integers(len(unvisited))])
         log_n = math.log(max(int(tree.node_n[node]), 1))
         ucb = tree.edge_q[edges] + self.config.exploration * np.sqrt(log_n / n)
         return edges.start + int(np.argmax(ucb))

@@ -139,6 +139,9 @@ class SuppressionModel:
             cells = admitted_cells(burning, scenario, config.asr, rng)
             self._actions.append(action_ids(cells, scenario))
         self._q_crops: dict[Bounds, np.ndarray] = {}
+        self._drops: dict[int, Drop] = {}
+        self._geometry: dict[Drop, _Geometry] = {}
+        self._overlaps: dict[tuple[tuple[Drop, ...], Bounds], bool] = {}
         self._cell_cache: dict[tuple[Drop, Bounds], tuple[np.ndarray, np.ndarray]] = {}
         self._crops: dict[tuple[int, int, Bounds], FireState] = {}
         self._suppressions: dict[tuple[Any, ...], Suppression] = {}
@@ -175,7 +178,9 @@ class SuppressionModel:
         self, state: SuppressionState, action: int, rng: np.random.Generator
     ) -> tuple[SuppressionState, float]:
         j = state.future if state.future >= 0 else int(rng.integers(self.config.futures))
-        drop = decode(action, self.scenario)
+        drop = self._drops.get(action)
+        if drop is None:
+            drop = self._drops[action] = decode(action, self.scenario)
         reward = self.reward(j, state.drops, drop, rng)
         return SuppressionState(j, (*state.drops, drop)), reward
 
@@ -186,34 +191,53 @@ class SuppressionModel:
         d = len(past)
         now = self.companions if d == 0 else ()
         stamped = (*self.companions, *past) if d else ()
-        ro = cfg.rollout_depth
         if cfg.reward == "gdm":
             bounds: Bounds = (0, sc.rows, 0, sc.cols)
             start = self._crop(d, j, bounds, stamped, rng)
             after = self._roll(start, bounds, (*now, drop), rng)
             return -float(np.sum(sc.resources * after.burning))
-        half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
-        inner = _window(drop, half, sc.shape)
+        geo = self._geometry.get(drop)
+        if geo is None:
+            geo = self._geometry[drop] = self._window_geometry(drop)
         if cfg.reward == "immediate":
-            start = self._crop(d, j, inner, stamped, rng)
-            return self._put_out(start, inner, drop, rng)
-        outer = _window(drop, half + ro, sc.shape)
+            start = self._crop(d, j, geo.inner, stamped, rng)
+            return self._put_out(start, geo.inner, drop, rng)
+        outer = geo.outer
         start = self._crop(d, j, outer, stamped, rng)
-        r0, r1, c0, c1 = inner
-        o0, o2 = outer[0], outer[2]
-        local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
-        value = sc.resources[r0:r1, c0:c1]
         others = (*stamped, *now)
-        if any(sum(map(len, self._cells(x, outer))) for x in others):
+        if others and self._overlap(others, outer):
             both = FireState(*(np.stack([a, a]) for a in
                                (start.burning, start.fuel, start.ignited)))
             out = self._roll(both, outer, (*now, drop), rng, reference_drops=now)
-            reference = float(np.sum(value * out.burning[0][local]))
+            reference = float(np.sum(geo.value * out.burning[0][geo.local]))
             suppressed = out.burning[1]
         else:
+            r0, r1, c0, c1 = geo.inner
             reference = float(np.sum(self.reference[d][j, r0:r1, c0:c1]))
             suppressed = self._roll(start, outer, (drop,), rng).burning
-        return reference - float(np.sum(value * suppressed[local]))
+        return reference - float(np.sum(geo.value * suppressed[geo.local]))
+
+    def _window_geometry(self, drop: Drop) -> _Geometry:
+        """L (inner) and L plus RO cells (outer) around a drop, and L's place in outer."""
+        cfg, sc = self.config, self.scenario
+        ro = cfg.rollout_depth
+        half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
+        inner = _window(drop, half, sc.shape)
+        outer = _window(drop, half + ro, sc.shape)
+        r0, r1, c0, c1 = inner
+        o0, o2 = outer[0], outer[2]
+        local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
+        return _Geometry(inner, outer, local, sc.resources[r0:r1, c0:c1])
+
+    def _overlap(self, drops: tuple[Drop, ...], bounds: Bounds) -> bool:
+        """Whether any of ``drops`` has a cell in the window ``bounds``."""
+        key = (drops, bounds)
+        hit = self._overlaps.get(key)
+        if hit is None:
+            hit = self._overlaps[key] = any(
+                sum(map(len, self._cells(x, bounds))) for x in drops
+            )
+        return hit
 
     def _crop(
         self,
@@ -294,6 +318,14 @@ class SuppressionModel:
         n_full = int(np.count_nonzero(start.burning[full[:, 0], full[:, 1]]))
         n_part = int(np.count_nonzero(start.burning[partial[:, 0], partial[:, 1]]))
         return float(n_full + rng.binomial(n_part, 1.0 - self.scenario.suppression.p_partial))
+
+
+@dataclass(frozen=True, slots=True)
+class _Geometry:
+    inner: Bounds
+    outer: Bounds
+    local: tuple[Any, ...]  # inner's cells as an index into outer
+    value: np.ndarray  # resources over inner
 
 
 def _window(drop: Drop, half: int, shape: tuple[int, int]) -> Bounds:
