@@ -2,5 +2,5 @@
 
 Each ``bench_<name>.py`` module here has ``run(quick: bool) -> list[Result]``; results are
 written to ``benchmarks/results/<result.name>.json`` in the schema of shared/interfaces.md
-and summarised by hand in docs/performance.md.
+and summarised in docs/performance.md by :mod:`benchmarks.table`, generated from those files.
 """

@@ -7,6 +7,7 @@ import importlib
 import pkgutil
 
 import benchmarks
+from benchmarks import table
 from benchmarks._common import write
 
 
@@ -26,6 +27,7 @@ def main() -> None:
             path = write(result)
             goal = f" (goal {result.goal:g})" if result.goal is not None else ""
             print(f"{result.name}: median {result.median:.6g} {result.unit}{goal} -> {path.name}")
+    table.update()  # docs/performance.md's table from every result file
 
 
 if __name__ == "__main__":

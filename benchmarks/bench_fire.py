@@ -1,10 +1,18 @@
-"""Fire world benchmarks: one fire step (1 map, and per map in a batch of 64), one episode.
+"""Fire world benchmarks: one fire step (1 map, and per map in a batch of 64), one world
+minute, one episode.
 
 States are taken from a real Case 1 moderate episode at t = 30, 60, 90 and 120 min, so
 the step is timed on fires of realistic size; the figure is the median over those states
 and repeats. References measured in the same process: a straightforward numpy step
 (eight shifted neighbour products, a uniform draw for every cell) and the per-cell
 Python oracle of the tests (tests/sim/reference.py).
+
+``world_minute`` is a minute as an episode pays it: ``FireModel.step`` on the truth of a
+real Case 1 moderate episode, minute after minute (t = 0..119), each with its own wind
+(the wind changes every minute, so nothing is cached from one minute to the next: the
+model's caches are emptied before each call). The reference, measured alongside, is what
+commit 20f39de paid: the minute's full survival kernels ``kernels.survival`` (8 x 100 x
+100) computed, then the step.
 """
 
 from __future__ import annotations
@@ -15,7 +23,7 @@ import time
 import numpy as np
 
 from benchmarks._common import Result, repeat
-from sim import fire
+from sim import fire, kernels
 from sim.episode import run_episode
 from sim.fire import FireState
 from sim.kernels import OFFSETS
@@ -89,8 +97,51 @@ def run(quick: bool = False) -> list[Result]:
         results.append(
             Result(name, "us", samples, goal=25.0, reference=statistics.median(ref), extra=extra)
         )
+    results.append(_world_minute(quick))
     results.append(_episode(quick))
     return results
+
+
+def _world_minute(quick: bool) -> Result:
+    world = World.create(load_case(1, "moderate"), seed=0)
+    model, alpha = world.model, world.scenario.fire.alpha
+    rng = np.random.default_rng(0)
+    states, s = [], world.ignition()
+    for t in range(120):
+        states.append(s)
+        s = model.step(s, t, rng)
+
+    def ours(t: int) -> None:
+        model._winds.clear()
+        model._cache.clear()
+        model.step(states[t], t, rng)
+
+    sc = world.scenario
+
+    def reference(t: int) -> None:
+        direction, speed = model.wind.at(t)
+        w = kernels.wind_factors(direction, speed * sc.spread.wind_factor, sc.fire.wind_c1,
+                                 sc.fire.wind_c2)
+        fire.step(states[t], kernels.survival(model._static, w), alpha, rng)
+
+    ours(0), reference(0)
+    samples, ref = [], []
+    for _ in range(2 if quick else 5):  # each minute timed alone, alternating with the reference
+        for t in range(120):
+            for fn, out in ((ours, samples), (reference, ref)):
+                start = time.perf_counter()
+                fn(t)
+                out.append((time.perf_counter() - start) * 1e6)
+    by_t = {}
+    for t in (0, 30, 60, 90, 119):
+        per = samples[t::120]
+        by_t[f"t{t}_us"] = statistics.median(per)
+        by_t[f"t{t}_burning_cells"] = int(states[t].burning.sum())
+    note = ("FireModel.step, each of minutes 0-119 of a Case 1 moderate episode with its own "
+            "wind (median over minutes and repeats); reference: the minute's full kernels "
+            f"recomputed, then the step ({statistics.median(ref):.0f} us)")
+    return Result("world_minute", "us", samples, goal=50.0, reference=statistics.median(ref),
+                  extra={**by_t, "minutes": 120, "note": note})
 
 
 def _oracle_us(state: FireState, q: np.ndarray) -> float:

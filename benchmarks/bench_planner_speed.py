@@ -55,7 +55,7 @@ def decision_times(tree: Path, minutes: int, seeds: list[int]) -> dict[str, list
 def run(quick: bool = False) -> list[Result]:
     rounds, minutes, seeds = (1, 30, [2]) if quick else (2, 60, [2, 3])
     per_round: dict[str, list[tuple[float, float]]] = {k: [] for k in GOALS}
-    counts = {k: 0 for k in GOALS}
+    counts = dict.fromkeys(GOALS, 0)
     with tempfile.TemporaryDirectory(prefix="wildfire-reference-") as tmp:
         reference = export(REFERENCE, Path(tmp))
         for r in range(rounds):

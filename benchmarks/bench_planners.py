@@ -1,93 +1,82 @@
-"""Planner benchmarks: one surveillance decision and one suppression decision.
+"""Planner benchmarks: cold decisions at states from real episodes, and a joint episode.
 
-Each is timed on the belief of an unsuppressed Case 1 moderate fire at t = 0, 60 and
-120 min (the uncertainty map grown minute by minute over the fire, no observations), with
-the paper's budgets: surveillance 1000 iterations at depth 3, suppression (LDM) 1000
-iterations at depth 2 with RO = 10, ASR 2, Q 90, no time limit. The headline figure is the
-median over all three times and repeats; per-time medians and iterations per second go in
-the extra fields. Goals from the issue: 0.1 s and 0.5 s; the paper's caps were 30 s
-(60-800 iterations) and 120 s.
+- ``surveillance_decision`` and ``suppression_decision``: one 1000-iteration decision
+  (surveillance at depth 3; suppression LDM at depth 2, RO 10, ASR 2, Q 90; no time limit)
+  at each state of tests/planners/data/golden_decisions.npz: beliefs, uncertainty maps,
+  drone cells and drop minutes recorded in real joint episodes of all four cases (see
+  tests/planners/golden.py). Each decision is made by a fresh planner, so it is timed cold,
+  as the first decision of a minute is in an episode (no cache warmed at those drone
+  cells); the kernels are compiled before. The headline is the median over the states;
+  the figure per state is an extra field.
+- ``episode_joint``: one full 120-minute joint episode (Case 1 rapid, seed 2, uncertainty
+  surveillance + LDM, 1000 iterations, no time limit) after a warm-up episode: the wall
+  time, and every decision's time as timeline.csv records it.
 """
 
 from __future__ import annotations
 
 import statistics
+import time
 
-import numpy as np
-
-from benchmarks._common import Result, repeat
-from planners.mcts import MCTSConfig
-from planners.suppression import SuppressionConfig, SuppressionPlanner
-from planners.surveillance import SurveillanceConfig, SurveillancePlanner
-from sim.belief import Belief, grow_uncertainty
-from sim.episode import View
+from benchmarks._common import Result
+from planners import make_controller
+from sim.episode import run_episode
 from sim.scenario import load_case
-from sim.world import World
-
-TIMES = (0, 60, 120)
-DRONES = ((3, 3, 3), (6, 6, 3))
+from tests.planners.golden import load, suppression_action, surveillance_action
 
 
-def _beliefs() -> tuple[World, dict[int, Belief]]:
-    scenario = load_case(1, "moderate")
-    world = World.create(scenario, seed=0)
-    rng = np.random.default_rng(0)
-    state = world.ignition()
-    u = np.zeros(scenario.shape)
-    nothing = np.zeros(scenario.shape, dtype=bool)
-    out = {}
-    for t in range(max(TIMES) + 1):
-        if t in TIMES:
-            out[t] = Belief(state.burning.copy(), state.fuel.copy(), u.copy())
-        u = grow_uncertainty(u, state.burning, nothing, scenario)
-        if t < scenario.timeline.minutes - 1:
-            state = world.model.step(state, t, rng)
-    return world, out
+def _cold(kind: str, decide, reward: str) -> tuple[list[float], dict[str, float]]:
+    states = [s for s in load() if s.kind == kind]
+    decide(states[0], reward)  # compile
+    samples, per_state = [], {}
+    for s in states:
+        start = time.perf_counter()
+        decide(s, reward)
+        elapsed = time.perf_counter() - start
+        samples.append(elapsed)
+        per_state[f"case{s.case}_{s.spread}_seed{s.seed}_t{s.t}_s"] = elapsed
+    return samples, per_state
 
 
-def _result(name: str, goal: float, timed: dict[int, tuple[list[float], int]]) -> Result:
-    samples = [s for runs, _ in timed.values() for s in runs]
-    extra = {}
-    for t, (runs, iterations) in timed.items():
-        median = statistics.median(runs)
-        extra[f"t{t}_median_s"] = median
-        extra[f"t{t}_iterations_per_s"] = iterations / median
-    return Result(name, "s", samples, goal=goal, extra=extra)
+def _episode(quick: bool) -> Result:
+    sc = load_case(1, "rapid")
+    run_episode(sc, 1, make_controller(sc, 1, iterations=50, time_limit_s=0), minutes=25)
+    minutes = 30 if quick else 120
+    start = time.perf_counter()
+    result = run_episode(sc, 2, make_controller(sc, 2, iterations=1000, time_limit_s=0),
+                         minutes=minutes)
+    wall = time.perf_counter() - start
+    times = {k: [float(r[k]) for r in result.timeline if k in r]
+             for k in ("surveillance_time_s", "suppression_time_s")}
+    surv, supp = times["surveillance_time_s"], times["suppression_time_s"]
+    extra = {
+        "case": 1, "spread": "rapid", "seed": 2, "iterations": 1000,
+        "minutes": int(result.summary["minutes"]), "status": result.summary["status"],
+        "surveillance_decisions": len(surv), "suppression_decisions": len(supp),
+        "surveillance_mean_s": statistics.mean(surv) if surv else None,
+        "suppression_mean_s": statistics.mean(supp) if supp else None,
+        "surveillance_time_s": surv, "suppression_time_s": supp,
+    }
+    extra["note"] = (
+        f"{extra['minutes']} min, {len(surv)} surveillance decisions (mean "
+        f"{extra['surveillance_mean_s']:.4f} s), {len(supp)} suppression decisions (mean "
+        f"{extra['suppression_mean_s']:.4f} s); every decision's time in the JSON"
+    )
+    return Result("episode_joint", "s", [wall], goal=None, extra=extra)
+
+
+def _summary(name: str, goal: float, samples: list[float], per_state: dict) -> Result:
+    note = (f"cold 1000-iteration decisions at {len(samples)} states from real joint episodes "
+            f"(cases 1-4, t = 6-50 min): {min(samples):.4f}-{max(samples):.4f} s, "
+            f"{1000 / statistics.median(samples):.0f} iterations/s at the median")
+    return Result(name, "s", samples, goal=goal, extra={**per_state, "note": note})
 
 
 def run(quick: bool = False) -> list[Result]:
-    runs = 2 if quick else 7
-    world, beliefs = _beliefs()
-    scenario = world.scenario
-    surveillance = SurveillancePlanner(
-        scenario,
-        SurveillanceConfig(mcts=MCTSConfig(iterations=1000, time_limit_s=None, depth=3)),
-        np.random.default_rng(0),
-    )
-    suppression = SuppressionPlanner(
-        scenario,
-        SuppressionConfig(mcts=MCTSConfig(iterations=1000, time_limit_s=None, depth=2)),
-        np.random.default_rng(0),
-    )
-    surv: dict[int, tuple[list[float], int]] = {}
-    supp: dict[int, tuple[list[float], int]] = {}
-    for t, belief in beliefs.items():
-        model = world.model.frozen(t)
-
-        def survey(belief: Belief = belief, model=model, t: int = t) -> None:
-            surveillance.plan(belief, DRONES, model, t)
-
-        view = View(t=t, scenario=scenario, belief=belief, drones=DRONES, model=model,
-                    helicopters=1, next_drop_t=t + 1, ring_history=(), pending_drops=())
-
-        def suppress(view: View = view) -> None:
-            suppression.plan(view, 1)
-
-        survey()  # warm the compiled kernels and the caches
-        surv[t] = (repeat(survey, runs), 1000)
-        suppress()
-        supp[t] = (repeat(suppress, runs), 1000)
+    surv, surv_states = _cold("surveillance", surveillance_action, "uncertainty")
+    supp, supp_states = _cold("suppression", suppression_action, "ldm")
     return [
-        _result("surveillance_decision", 0.1, surv),
-        _result("suppression_decision", 0.5, supp),
+        _summary("surveillance_decision", 0.1, surv, surv_states),
+        _summary("suppression_decision", 0.5, supp, supp_states),
+        _episode(quick),
     ]
