@@ -183,10 +183,10 @@ def expected_capture(value, now, seen):
 
     Per cell, P = (1 - prod over now's windows of (1 - f)) * prod over seen's of (1 - f),
     the products taken in window order and the sum in row-major order over now's bounding
-    box. Cells no window of ``now`` covers add exactly 0 and are skipped; along a row the
-    windows' column edges cut it into segments over which both products are constant, so
-    each product is formed once per segment (the same factors in the same order: the same
-    float as forming it per cell).
+    box. The windows' edges cut the box into bands of rows and, within a band, segments of
+    columns over which both products are constant, so each product is formed once per
+    segment (the same factors in the same order: the same float as forming it per cell);
+    cells no window of ``now`` covers add exactly 0 and are skipped.
     """
     if now.shape[0] == 0:
         return 0.0
@@ -195,21 +195,34 @@ def expected_capture(value, now, seen):
     if r1 <= r0 or c1 <= c0:
         return 0.0
     n_now, n_seen = now.shape[0], seen.shape[0]
+    n_edges = 2 * (n_now + n_seen) + 2
+    bands = np.empty(n_edges, np.int64)
+    n_bands = _add_cut(bands, 0, r0, r0, r1)
+    n_bands = _add_cut(bands, n_bands, r1, r0, r1)
+    for k in range(n_now):
+        n_bands = _add_cut(bands, n_bands, int(now[k, 0]), r0, r1)
+        n_bands = _add_cut(bands, n_bands, int(now[k, 1]), r0, r1)
+    for k in range(n_seen):
+        n_bands = _add_cut(bands, n_bands, int(seen[k, 0]), r0, r1)
+        n_bands = _add_cut(bands, n_bands, int(seen[k, 1]), r0, r1)
     rows_now = np.empty(n_now, np.int64)
     rows_seen = np.empty(n_seen, np.int64)
-    cuts = np.empty(2 * (n_now + n_seen) + 2, np.int64)
+    cuts = np.empty(n_edges, np.int64)
+    seg_hit = np.empty(n_edges)
+    seg_fresh = np.empty(n_edges)
     total = 0.0
-    for i in range(r0, r1):
+    for band in range(n_bands - 1):
+        ra, rb = bands[band], bands[band + 1]
         k_now = 0
         for k in range(n_now):
-            if now[k, 0] <= i < now[k, 1] and now[k, 3] > now[k, 2]:
+            if now[k, 0] <= ra < now[k, 1] and now[k, 3] > now[k, 2]:
                 rows_now[k_now] = k
                 k_now += 1
         if k_now == 0:
             continue
         k_seen = 0
         for k in range(n_seen):
-            if seen[k, 0] <= i < seen[k, 1] and seen[k, 3] > seen[k, 2]:
+            if seen[k, 0] <= ra < seen[k, 1] and seen[k, 3] > seen[k, 2]:
                 rows_seen[k_seen] = k
                 k_seen += 1
         n_cuts = _add_cut(cuts, 0, c0, c0, c1)
@@ -220,21 +233,27 @@ def expected_capture(value, now, seen):
         for k in rows_seen[:k_seen]:
             n_cuts = _add_cut(cuts, n_cuts, int(seen[k, 2]), c0, c1)
             n_cuts = _add_cut(cuts, n_cuts, int(seen[k, 3]), c0, c1)
-        for s in range(n_cuts - 1):
-            a, b = cuts[s], cuts[s + 1]
+        for seg in range(n_cuts - 1):
+            a = cuts[seg]
             miss = 1.0
             for k in rows_now[:k_now]:
                 if now[k, 2] <= a < now[k, 3]:
                     miss *= 1.0 - now[k, 4]
-            if miss == 1.0:
-                continue  # not captured now (or never captured): adds exactly 0
             fresh = 1.0
-            for k in rows_seen[:k_seen]:
-                if seen[k, 2] <= a < seen[k, 3]:
-                    fresh *= 1.0 - seen[k, 4]
-            hit = 1.0 - miss
-            for j in range(a, b):
-                total += value[i, j] * hit * fresh
+            if miss != 1.0:
+                for k in rows_seen[:k_seen]:
+                    if seen[k, 2] <= a < seen[k, 3]:
+                        fresh *= 1.0 - seen[k, 4]
+            seg_hit[seg] = 1.0 - miss  # 0: not captured now, the segment adds exactly 0
+            seg_fresh[seg] = fresh
+        for i in range(ra, rb):
+            for seg in range(n_cuts - 1):
+                hit = seg_hit[seg]
+                if hit == 0.0:
+                    continue
+                fresh = seg_fresh[seg]
+                for j in range(cuts[seg], cuts[seg + 1]):
+                    total += value[i, j] * hit * fresh
     return total
 
 
