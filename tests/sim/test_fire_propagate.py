@@ -52,3 +52,19 @@ def test_propagate_matches_repeated_steps_on_batches_whose_fires_grow_shrink_and
         got = fire.propagate(state, q, alpha, steps, np.random.default_rng(seed), sup)
         for name in ("burning", "fuel", "ignited"):
             np.testing.assert_array_equal(getattr(got, name), getattr(expected, name))
+
+
+def test_a_world_minute_from_static_and_wind_factors_is_the_step_with_the_full_kernels():
+    sc = load_case(2, "ultrarapid")  # a wind shift: many distinct winds
+    world = World.create(sc, 4)
+    model = world.model
+    state, rng = world.ignition(), np.random.default_rng(3)
+    sup = suppression_for([Drop(50, 50, 0)], sc)
+    for t in range(40):
+        s = sup if t == 20 else None
+        got = model.step(state, t, np.random.default_rng(t), s)
+        expected = fire.step(state, model.q(t), sc.fire.alpha, np.random.default_rng(t), s)
+        for name in ("burning", "fuel", "ignited"):
+            np.testing.assert_array_equal(getattr(got, name), getattr(expected, name))
+        state = model.step(state, t, rng)
+    assert state.burning.sum() > 20
