@@ -175,6 +175,32 @@ def _q(q, wind, has_wind, d, i, j):
 
 
 @numba.njit(cache=True, nogil=True)
+def _edge_product(burning, q, wind, has_wind, b, i, j, rows, cols):
+    """prod over the burning neighbours of (i, j) of 1 - p, for a cell on the grid's edge."""
+    left, right = j > 0, j < cols - 1
+    prod = 1.0
+    if i > 0:
+        if left and burning[b, i - 1, j - 1]:
+            prod *= _q(q, wind, has_wind, 0, i, j)
+        if burning[b, i - 1, j]:
+            prod *= _q(q, wind, has_wind, 1, i, j)
+        if right and burning[b, i - 1, j + 1]:
+            prod *= _q(q, wind, has_wind, 2, i, j)
+    if left and burning[b, i, j - 1]:
+        prod *= _q(q, wind, has_wind, 3, i, j)
+    if right and burning[b, i, j + 1]:
+        prod *= _q(q, wind, has_wind, 4, i, j)
+    if i < rows - 1:
+        if left and burning[b, i + 1, j - 1]:
+            prod *= _q(q, wind, has_wind, 5, i, j)
+        if burning[b, i + 1, j]:
+            prod *= _q(q, wind, has_wind, 6, i, j)
+        if right and burning[b, i + 1, j + 1]:
+            prod *= _q(q, wind, has_wind, 7, i, j)
+    return prod
+
+
+@numba.njit(cache=True, nogil=True)
 def _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f, b,
                  cells, probs, n, rmin, rmax, cmin, cmax):
     """The deterministic half of a step on map ``b``; returns the new length of the list.
@@ -204,27 +230,26 @@ def _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_
                     probs[n] = d
                     n += 1
                 continue
-            # the 8 neighbours in the order of OFFSETS, unrolled
-            left, right = j > 0, j < cols - 1
-            prod = 1.0
-            if i > 0:
-                if left and burning[b, i - 1, j - 1]:
-                    prod *= _q(q, wind, has_wind, 0, i, j)
-                if burning[b, i - 1, j]:
-                    prod *= _q(q, wind, has_wind, 1, i, j)
-                if right and burning[b, i - 1, j + 1]:
-                    prod *= _q(q, wind, has_wind, 2, i, j)
-            if left and burning[b, i, j - 1]:
-                prod *= _q(q, wind, has_wind, 3, i, j)
-            if right and burning[b, i, j + 1]:
-                prod *= _q(q, wind, has_wind, 4, i, j)
-            if i < rows - 1:
-                if left and burning[b, i + 1, j - 1]:
-                    prod *= _q(q, wind, has_wind, 5, i, j)
-                if burning[b, i + 1, j]:
-                    prod *= _q(q, wind, has_wind, 6, i, j)
-                if right and burning[b, i + 1, j + 1]:
-                    prod *= _q(q, wind, has_wind, 7, i, j)
+            # the 8 neighbours in the order of OFFSETS, unrolled; a neighbour that does not
+            # burn multiplies by 1.0 (exact), which lets an inner cell go without branches
+            if 0 < i < rows - 1 and 0 < j < cols - 1:
+                up, down = i - 1, i + 1
+                n0, n1, n2 = burning[b, up, j - 1], burning[b, up, j], burning[b, up, j + 1]
+                n3, n4 = burning[b, i, j - 1], burning[b, i, j + 1]
+                n5, n6, n7 = burning[b, down, j - 1], burning[b, down, j], burning[b, down, j + 1]
+                if not (n0 | n1 | n2 | n3 | n4 | n5 | n6 | n7):
+                    continue  # p = 0: not listed
+                prod = 1.0
+                prod *= _q(q, wind, has_wind, 0, i, j) if n0 else 1.0
+                prod *= _q(q, wind, has_wind, 1, i, j) if n1 else 1.0
+                prod *= _q(q, wind, has_wind, 2, i, j) if n2 else 1.0
+                prod *= _q(q, wind, has_wind, 3, i, j) if n3 else 1.0
+                prod *= _q(q, wind, has_wind, 4, i, j) if n4 else 1.0
+                prod *= _q(q, wind, has_wind, 5, i, j) if n5 else 1.0
+                prod *= _q(q, wind, has_wind, 6, i, j) if n6 else 1.0
+                prod *= _q(q, wind, has_wind, 7, i, j) if n7 else 1.0
+            else:
+                prod = _edge_product(burning, q, wind, has_wind, b, i, j, rows, cols)
             p = d * (1.0 - prod)
             if p > 0.0:
                 cells[n, 0], cells[n, 1], cells[n, 2] = b, i, j
@@ -267,57 +292,22 @@ def propagate(
 
 @numba.njit(cache=False, nogil=True)  # numba cannot cache code that holds a ctypes pointer
 def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
-    """``steps`` of :func:`step` on two buffers that take turns as input and output.
-
-    A step changes only the burning cells' bounding box plus one (the fuel everywhere in a
-    drop minute), so before a step the output buffer is brought level with the input only
-    over what the previous step changed, and the next bounding box is found inside the box
-    just visited, instead of copying and scanning whole maps every minute.
-    """
     nmaps, rows, cols = burning.shape
     cells = np.empty((rows * cols, 3), np.int32)
     probs = np.empty(rows * cols)
     u = np.empty(rows * cols)
     b, f, ig = burning.copy(), fuel.copy(), ignited.copy()
-    ob, of, oi = burning.copy(), fuel.copy(), ignited.copy()
-    box = np.empty((nmaps, 4), np.int64)  # the burning cells' bounding box, per map
-    dirty = np.empty((nmaps, 4), np.int64)  # where the buffers differ, per map
-    for m in range(nmaps):
-        rmin, rmax, cmin, cmax = _bbox(b, m)
-        box[m, 0], box[m, 1], box[m, 2], box[m, 3] = rmin, rmax, cmin, cmax
-        dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = 0, 0, 0, 0
     for s in range(steps):
+        out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
         first = has_delta and s == 0
         for m in range(nmaps):  # map after map: the draws of step()'s single list
-            r0, r1, c0, c1 = dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3]
-            ob[m, r0:r1, c0:c1] = b[m, r0:r1, c0:c1]
-            of[m, r0:r1, c0:c1] = f[m, r0:r1, c0:c1]
-            oi[m, r0:r1, c0:c1] = ig[m, r0:r1, c0:c1]
-            rmin, rmax, cmin, cmax = box[m, 0], box[m, 1], box[m, 2], box[m, 3]
-            n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, ob, of, m, cells,
-                             probs, 0, rmin, rmax, cmin, cmax)
+            rmin, rmax, cmin, cmax = _bbox(b, m)
+            n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, out_b, out_f, m,
+                             cells, probs, 0, rmin, rmax, cmin, cmax)
             for c in range(n):
                 u[c] = NEXT_DOUBLE(rng_state)
-            _apply(n, cells, probs, u, ob, oi)
-            v0, v1 = max(rmin - 1, 0), min(rmax + 2, rows)
-            w0, w1 = max(cmin - 1, 0), min(cmax + 2, cols)
-            if v1 <= v0 or w1 <= w0:
-                v0, v1, w0, w1 = 0, 0, 0, 0
-            dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = v0, v1, w0, w1
-            nr0, nr1, nc0, nc1 = rows, -1, cols, -1
-            for i in range(v0, v1):
-                for j in range(w0, w1):
-                    if ob[m, i, j]:
-                        nr0, nr1 = min(nr0, i), max(nr1, i)
-                        nc0, nc1 = min(nc0, j), max(nc1, j)
-            box[m, 0], box[m, 1], box[m, 2], box[m, 3] = nr0, nr1, nc0, nc1
+            _apply(n, cells, probs, u, out_b, out_i)
         if first:
-            db = beta.shape[0] > 1
-            for m in range(nmaps):
-                bm = m if db else 0
-                for i in range(rows):
-                    for j in range(cols):
-                        of[m, i, j] = max(of[m, i, j] - beta[bm, i, j], 0)
-                dirty[m, 0], dirty[m, 1], dirty[m, 2], dirty[m, 3] = 0, rows, 0, cols
-        b, f, ig, ob, of, oi = ob, of, oi, b, f, ig
+            out_f = np.maximum(out_f - beta, 0).astype(np.int16)
+        b, f, ig = out_b, out_f, out_i
     return b, f, ig
