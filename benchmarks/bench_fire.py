@@ -125,23 +125,27 @@ def _world_minute(quick: bool) -> Result:
         fire.step(states[t], kernels.survival(model._static, w), alpha, rng)
 
     ours(0), reference(0)
-    samples, ref = [], []
+    samples, ref, cpu = [], [], []
     for _ in range(2 if quick else 5):  # each minute timed alone, alternating with the reference
         for t in range(120):
             for fn, out in ((ours, samples), (reference, ref)):
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.process_time()
                 fn(t)
                 out.append((time.perf_counter() - start) * 1e6)
+                if fn is ours:
+                    cpu.append((time.process_time() - start_cpu) * 1e6)
     by_t = {}
     for t in (0, 30, 60, 90, 119):
         per = samples[t::120]
         by_t[f"t{t}_us"] = statistics.median(per)
         by_t[f"t{t}_burning_cells"] = int(states[t].burning.sum())
+    cpu_us = statistics.mean(cpu)  # the process's own CPU time: what the load does not add
     note = ("FireModel.step, each of minutes 0-119 of a Case 1 moderate episode with its own "
             "wind (median over minutes and repeats); reference: the minute's full kernels "
-            f"recomputed, then the step ({statistics.median(ref):.0f} us)")
+            f"recomputed, then the step ({statistics.median(ref):.0f} us); CPU time of ours "
+            f"{cpu_us:.0f} us a minute on average")
     return Result("world_minute", "us", samples, goal=50.0, reference=statistics.median(ref),
-                  extra={**by_t, "minutes": 120, "note": note})
+                  extra={**by_t, "minutes": 120, "mean_cpu_us": cpu_us, "note": note})
 
 
 def _oracle_us(state: FireState, q: np.ndarray) -> float:

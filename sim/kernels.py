@@ -50,13 +50,22 @@ def static_factors(scenario: Scenario) -> np.ndarray:
     return out
 
 
+def _spread_directions() -> np.ndarray:
+    """(east, north) unit vectors of the spread from each neighbour x' to the cell x, (8, 2)."""
+    spread = np.stack([-OFFSETS[:, 1], OFFSETS[:, 0]], axis=1).astype(float)
+    spread /= np.linalg.norm(spread, axis=1, keepdims=True)
+    spread.setflags(write=False)
+    return spread
+
+
+_SPREAD = _spread_directions()
+
+
 def wind_factors(direction_from_deg: float, speed_mps: float, c1: float, c2: float) -> np.ndarray:
     """w per direction (8,) for a uniform wind."""
     to = np.deg2rad(direction_from_deg + 180.0)
     wind = np.array([np.sin(to), np.cos(to)])  # (east, north) unit vector it blows toward
-    spread = np.stack([-OFFSETS[:, 1], OFFSETS[:, 0]], axis=1).astype(float)  # x' -> x
-    spread /= np.linalg.norm(spread, axis=1, keepdims=True)
-    cos_theta = spread @ wind
+    cos_theta = _SPREAD @ wind
     return np.exp(c1 * speed_mps) * np.exp(c2 * speed_mps * (cos_theta - 1.0))
 
 
