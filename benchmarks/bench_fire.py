@@ -139,13 +139,13 @@ def _world_minute(quick: bool) -> Result:
         per = samples[t::120]
         by_t[f"t{t}_us"] = statistics.median(per)
         by_t[f"t{t}_burning_cells"] = int(states[t].burning.sum())
-    cpu_us = statistics.mean(cpu)  # the process's own CPU time: what the load does not add
+    cpu_us = statistics.median(cpu)  # the process's own CPU time: what the load does not add
     note = ("FireModel.step, each of minutes 0-119 of a Case 1 moderate episode with its own "
             "wind (median over minutes and repeats); reference: the minute's full kernels "
             f"recomputed, then the step ({statistics.median(ref):.0f} us); CPU time of ours "
-            f"{cpu_us:.0f} us a minute on average")
+            f"{cpu_us:.0f} us a minute (median)")
     return Result("world_minute", "us", samples, goal=50.0, reference=statistics.median(ref),
-                  extra={**by_t, "minutes": 120, "mean_cpu_us": cpu_us, "note": note})
+                  extra={**by_t, "minutes": 120, "median_cpu_us": cpu_us, "note": note})
 
 
 def _oracle_us(state: FireState, q: np.ndarray) -> float:

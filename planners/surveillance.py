@@ -31,6 +31,10 @@ of this step's pictures captures it and none along the path before did. This rem
 sampling noise the paper averaged out with iterations, makes the model deterministic (its
 tree caches transitions), and keeps a drone hovering from being paid twice for one view.
 
+:class:`SurveillanceModel` is the generative model as the generic :class:`planners.mcts.MCTS`
+sees it; the planner runs the same search compiled (:mod:`planners.surveillance_uct`: the same
+iterations, draws and floats, over tables built from this model's methods).
+
 The depth falls 3 -> 2 -> 1 when the time limit would leave fewer than ``min_visits``
 visits per root action: the iteration rate of the previous decisions predicts the
 iterations the time limit allows at each depth. With no time limit the depth stays put.

@@ -139,15 +139,26 @@ _NO_WIND = np.ones(8)
 
 @numba.njit(cache=True, nogil=True)
 def _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f):
-    """Every map's cells to draw for, listed map after map: (n, cells, probs)."""
+    """Every map's cells to draw for, listed map after map: (n, cells, probs).
+
+    The list is sized by the maps' bounding boxes (plus one cell around), not by the maps.
+    """
     nmaps, rows, cols = burning.shape
-    cells = np.empty((nmaps * rows * cols, 3), np.int32)
-    probs = np.empty(nmaps * rows * cols)
-    n = 0
+    boxes = np.empty((nmaps, 4), np.int64)
+    size = 0
     for b in range(nmaps):
         rmin, rmax, cmin, cmax = _bbox(burning, b)
+        boxes[b, 0], boxes[b, 1], boxes[b, 2], boxes[b, 3] = rmin, rmax, cmin, cmax
+        if rmax >= 0:
+            height = min(rmax + 2, rows) - max(rmin - 1, 0)
+            size += height * (min(cmax + 2, cols) - max(cmin - 1, 0))
+    cells = np.empty((size, 3), np.int32)
+    probs = np.empty(size)
+    n = 0
+    for b in range(nmaps):
         n = _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b,
-                         out_f, b, cells, probs, n, rmin, rmax, cmin, cmax)
+                         out_f, b, cells, probs, n, boxes[b, 0], boxes[b, 1], boxes[b, 2],
+                         boxes[b, 3])
     return n, cells, probs
 
 
