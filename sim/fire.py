@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from sim.pcg64 import NEXT_DOUBLE, state_address
+
 __all__ = ["FireState", "Suppression", "propagate", "step"]
 
 
@@ -99,19 +101,6 @@ def _batched(
     return single, burning, fuel, ignited, delta, beta
 
 
-#: PCG64's next_double: the same C function for every PCG64, called from compiled code with
-#: a generator's state address (numpy's documented way to use a BitGenerator in numba;
-#: handing numba the Generator object itself costs about 7 us a call).
-_NEXT_DOUBLE = np.random.PCG64().ctypes.next_double
-
-
-def _state_address(rng: np.random.Generator) -> int:
-    bits = rng.bit_generator
-    if not isinstance(bits, np.random.PCG64):
-        raise TypeError(f"the fire kernels draw from PCG64 generators, got {type(bits).__name__}")
-    return bits.ctypes.state_address
-
-
 def _unbatched(single: bool, burning, fuel, ignited) -> FireState:
     if single:
         return FireState(burning[0], fuel[0], ignited[0])
@@ -124,29 +113,52 @@ def step(
     alpha: int,
     rng: np.random.Generator,
     suppression: Suppression | None = None,
+    wind: np.ndarray | None = None,
 ) -> FireState:
-    """One minute of fire: a new state, ``state`` untouched. ``q`` is 1 - p, (8, H, W)."""
+    """One minute of fire: a new state, ``state`` untouched. ``q`` is 1 - p, (8, H, W).
+
+    With ``wind`` (8,) given, ``q`` holds the static factors instead
+    (:func:`sim.kernels.static_factors`) and the kernel forms ``1 - clip(q * wind, 0, 1)``
+    (:func:`sim.kernels.survival`, the same floats) only at the cells it visits: a new wind
+    then costs nothing outside the fire.
+    """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
     out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
     has_delta = suppression is not None
-    n, cells, probs = _prepare(burning, fuel, q, int(alpha), delta, has_delta, out_b, out_f)
+    w = _NO_WIND if wind is None else np.ascontiguousarray(wind, dtype=np.float64)
+    n, cells, probs = _prepare(burning, fuel, q, w, wind is not None, int(alpha), delta,
+                               has_delta, out_b, out_f)
     _apply(n, cells, probs, rng.random(n), out_b, out_i)
     if has_delta:
         out_f = np.maximum(out_f - beta, 0).astype(np.int16)
     return _unbatched(single, out_b, out_f, out_i)
 
 
+_NO_WIND = np.ones(8)
+
+
 @numba.njit(cache=True, nogil=True)
-def _prepare(burning, fuel, q, alpha, delta, has_delta, out_b, out_f):
-    """Every map's cells to draw for, listed map after map: (n, cells, probs)."""
+def _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f):
+    """Every map's cells to draw for, listed map after map: (n, cells, probs).
+
+    The list is sized by the maps' bounding boxes (plus one cell around), not by the maps.
+    """
     nmaps, rows, cols = burning.shape
-    cells = np.empty((nmaps * rows * cols, 3), np.int32)
-    probs = np.empty(nmaps * rows * cols)
+    boxes = np.empty((nmaps, 4), np.int64)
+    size = 0
+    for b in range(nmaps):
+        rmin, rmax, cmin, cmax = _bbox(burning, b)
+        boxes[b, 0], boxes[b, 1], boxes[b, 2], boxes[b, 3] = rmin, rmax, cmin, cmax
+        if rmax >= 0:
+            height = min(rmax + 2, rows) - max(rmin - 1, 0)
+            size += height * (min(cmax + 2, cols) - max(cmin - 1, 0))
+    cells = np.empty((size, 3), np.int32)
+    probs = np.empty(size)
     n = 0
     for b in range(nmaps):
-        n = _prepare_map(
-            burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n
-        )
+        n = _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b,
+                         out_f, b, cells, probs, n, boxes[b, 0], boxes[b, 1], boxes[b, 2],
+                         boxes[b, 3])
     return n, cells, probs
 
 
@@ -165,18 +177,53 @@ def _bbox(burning, b):
     return rmin, rmax, cmin, cmax
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _q(q, wind, has_wind, d, i, j):
+    """1 - p of direction d at (i, j): from q itself, or from static factors and the wind."""
+    if not has_wind:
+        return q[d, i, j]
+    return 1.0 - min(max(q[d, i, j] * wind[d], 0.0), 1.0)
+
+
 @numba.njit(cache=True, nogil=True)
-def _prepare_map(burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cells, probs, n):
+def _edge_product(burning, q, wind, has_wind, b, i, j, rows, cols):
+    """prod over the burning neighbours of (i, j) of 1 - p, for a cell on the grid's edge."""
+    left, right = j > 0, j < cols - 1
+    prod = 1.0
+    if i > 0:
+        if left and burning[b, i - 1, j - 1]:
+            prod *= _q(q, wind, has_wind, 0, i, j)
+        if burning[b, i - 1, j]:
+            prod *= _q(q, wind, has_wind, 1, i, j)
+        if right and burning[b, i - 1, j + 1]:
+            prod *= _q(q, wind, has_wind, 2, i, j)
+    if left and burning[b, i, j - 1]:
+        prod *= _q(q, wind, has_wind, 3, i, j)
+    if right and burning[b, i, j + 1]:
+        prod *= _q(q, wind, has_wind, 4, i, j)
+    if i < rows - 1:
+        if left and burning[b, i + 1, j - 1]:
+            prod *= _q(q, wind, has_wind, 5, i, j)
+        if burning[b, i + 1, j]:
+            prod *= _q(q, wind, has_wind, 6, i, j)
+        if right and burning[b, i + 1, j + 1]:
+            prod *= _q(q, wind, has_wind, 7, i, j)
+    return prod
+
+
+@numba.njit(cache=True, nogil=True)
+def _prepare_map(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, out_f, b,
+                 cells, probs, n, rmin, rmax, cmin, cmax):
     """The deterministic half of a step on map ``b``; returns the new length of the list.
 
-    Writes burn-outs and fuel use into ``out_*`` (copies of the inputs) and appends to
-    ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that burn next
-    minute iff their uniform draw is below their prob. Only the bounding box of the burning
-    cells, plus one cell around, is visited: a non-burning cell is listed only when a
-    neighbour burns, a burning one only when delta < 1 (a suppression minute).
+    Writes burn-outs and fuel use into ``out_*`` (equal to the inputs on the visited cells)
+    and appends to ``cells`` (map, row, col) and ``probs``, from index ``n``, the cells that
+    burn next minute iff their uniform draw is below their prob. Only the bounding box of
+    the burning cells (rmin..rmax, cmin..cmax), plus one cell around, is visited: a
+    non-burning cell is listed only when a neighbour burns, a burning one only when
+    delta < 1 (a suppression minute).
     """
     rows, cols = burning.shape[1], burning.shape[2]
-    rmin, rmax, cmin, cmax = _bbox(burning, b)
     db = b if delta.shape[0] > 1 else 0  # a single suppression map serves every map
     for i in range(max(rmin - 1, 0), min(rmax + 2, rows)):
         for j in range(max(cmin - 1, 0), min(cmax + 2, cols)):
@@ -194,27 +241,26 @@ def _prepare_map(burning, fuel, q, alpha, delta, has_delta, out_b, out_f, b, cel
                     probs[n] = d
                     n += 1
                 continue
-            # the 8 neighbours in the order of OFFSETS, unrolled
-            left, right = j > 0, j < cols - 1
-            prod = 1.0
-            if i > 0:
-                if left and burning[b, i - 1, j - 1]:
-                    prod *= q[0, i, j]
-                if burning[b, i - 1, j]:
-                    prod *= q[1, i, j]
-                if right and burning[b, i - 1, j + 1]:
-                    prod *= q[2, i, j]
-            if left and burning[b, i, j - 1]:
-                prod *= q[3, i, j]
-            if right and burning[b, i, j + 1]:
-                prod *= q[4, i, j]
-            if i < rows - 1:
-                if left and burning[b, i + 1, j - 1]:
-                    prod *= q[5, i, j]
-                if burning[b, i + 1, j]:
-                    prod *= q[6, i, j]
-                if right and burning[b, i + 1, j + 1]:
-                    prod *= q[7, i, j]
+            # the 8 neighbours in the order of OFFSETS, unrolled; a neighbour that does not
+            # burn multiplies by 1.0 (exact), which lets an inner cell go without branches
+            if 0 < i < rows - 1 and 0 < j < cols - 1:
+                up, down = i - 1, i + 1
+                n0, n1, n2 = burning[b, up, j - 1], burning[b, up, j], burning[b, up, j + 1]
+                n3, n4 = burning[b, i, j - 1], burning[b, i, j + 1]
+                n5, n6, n7 = burning[b, down, j - 1], burning[b, down, j], burning[b, down, j + 1]
+                if not (n0 | n1 | n2 | n3 | n4 | n5 | n6 | n7):
+                    continue  # p = 0: not listed
+                prod = 1.0
+                prod *= _q(q, wind, has_wind, 0, i, j) if n0 else 1.0
+                prod *= _q(q, wind, has_wind, 1, i, j) if n1 else 1.0
+                prod *= _q(q, wind, has_wind, 2, i, j) if n2 else 1.0
+                prod *= _q(q, wind, has_wind, 3, i, j) if n3 else 1.0
+                prod *= _q(q, wind, has_wind, 4, i, j) if n4 else 1.0
+                prod *= _q(q, wind, has_wind, 5, i, j) if n5 else 1.0
+                prod *= _q(q, wind, has_wind, 6, i, j) if n6 else 1.0
+                prod *= _q(q, wind, has_wind, 7, i, j) if n7 else 1.0
+            else:
+                prod = _edge_product(burning, q, wind, has_wind, b, i, j, rows, cols)
             p = d * (1.0 - prod)
             if p > 0.0:
                 cells[n, 0], cells[n, 1], cells[n, 2] = b, i, j
@@ -248,7 +294,7 @@ def propagate(
     planners to roll out many small windows without a Python call per minute.
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
-    address = _state_address(rng)
+    address = state_address(rng)
     out_b, out_f, out_i = _propagate_kernel(
         burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, address
     )
@@ -266,9 +312,11 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
         out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
         first = has_delta and s == 0
         for m in range(nmaps):  # map after map: the draws of step()'s single list
-            n = _prepare_map(b, f, q, alpha, delta, first, out_b, out_f, m, cells, probs, 0)
+            rmin, rmax, cmin, cmax = _bbox(b, m)
+            n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, out_b, out_f, m,
+                             cells, probs, 0, rmin, rmax, cmin, cmax)
             for c in range(n):
-                u[c] = _NEXT_DOUBLE(rng_state)
+                u[c] = NEXT_DOUBLE(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)
         if first:
             out_f = np.maximum(out_f - beta, 0).astype(np.int16)
