@@ -19,7 +19,7 @@ from typing import Any
 from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
-from gcs_bridge.loop.publisher import Publisher, PublisherOptions, open_publisher
+from gcs_bridge.loop.publisher import NullPublisher, Publisher, PublisherOptions, open_publisher
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
@@ -111,10 +111,18 @@ class _Minutes:
         if fleet is not None:
             self.writer.extra["mavlink"] = fleet.summary()
         self.publisher.on_minute(record, self.aircraft(record))
+        self.flush_bus()
         for hook in self.hooks:
             hook(record, fleet)
         self.advance(record, self.drone_lines(record), self.next_drop(record.t))
         self.interrupt()
+
+    def flush_bus(self) -> None:
+        """The Zenoh counters for summary.json and the crew's acknowledgements so far
+        (acks.json), every minute: a stopped run keeps those of its last whole minute."""
+        if not isinstance(self.publisher, NullPublisher):
+            self.writer.extra["zenoh"] = self.publisher.counters()
+        self.writer.acks(self.publisher.acks())
 
     def next_drop(self, t: int) -> int | None:
         tl = self.scenario.timeline
@@ -220,9 +228,7 @@ def run_loop(
             writer.extra["mavlink"] = fleet.summary()
             separation, incursions = fleet.safety()
             result.summary.update(min_drone_separation_m=separation, keepout_incursions=incursions)
-        if options.publisher.enabled:
-            writer.extra["zenoh"] = publisher.counters()
-        writer.acks(publisher.acks())
+        glue.flush_bus()
         writer.finish(result.summary)
         state = "finished"
         return result, writer
