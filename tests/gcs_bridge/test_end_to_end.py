@@ -184,8 +184,8 @@ def test_the_advisory_keepout_is_the_fence_polygon_the_vehicles_got(run):
             assert len(exclusions) == len(advised["drops"])
             for entry, fence in zip(advised["drops"], exclusions, strict=True):
                 assert np.allclose(entry["keepout"], fence.vertices, atol=1.5e-7, rtol=0)
-                aoa = axis_of_advance(_drop_of(f"{entry['type']}@{entry['row']},{entry['col']}"), sc)
-                assert fence == where.keepout(aoa)
+                label = f"{entry['type']}@{entry['row']},{entry['col']}"
+                assert fence == where.keepout(axis_of_advance(_drop_of(label), sc))
     assert np.allclose(advised["keepout"], advised["drops"][0]["keepout"])
 
 
