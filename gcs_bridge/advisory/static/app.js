@@ -119,6 +119,7 @@
       }
       ctx.fillStyle = "#fff"; ctx.fillText(`DROP ${dr.type}`, px + 10 * lw, py - 10 * lw);
     }
+    const labels = [];  // the aircraft labels placed so far: a label that would overlap one moves down
     for (const e of bySchema("aircraft")) {
       const a = e.payload, [r, c] = proj(a.lat, a.lon);
       const outside = r < -0.5 || c < -0.5 || r > p.rows - 0.5 || c > p.cols - 0.5;
@@ -131,7 +132,11 @@
       else { ctx.moveTo(x, y - sz); ctx.lineTo(x + sz, y); ctx.lineTo(x, y + sz); ctx.lineTo(x - sz, y); ctx.closePath(); }
       if (outside) { ctx.strokeStyle = ctx.fillStyle; ctx.lineWidth = 2 * lw; ctx.stroke(); } else { ctx.fill(); ctx.stroke(); }
       ctx.fillStyle = "#fff";
-      ctx.fillText(`${a.id} ${Math.round(a.alt_m)} m`, x + sz + 4, y + sz);
+      const text = `${a.id} ${Math.round(a.alt_m)} m`, w = ctx.measureText(text).width;
+      let ly = y + sz;
+      while (labels.some((o) => x + sz + 4 < o.x + o.w && o.x < x + sz + 4 + w && Math.abs(o.y - ly) < font)) ly += font;
+      labels.push({ x: x + sz + 4, y: ly, w });
+      ctx.fillText(text, x + sz + 4, ly);
     }
     window.advisory.draws++;
     if (!window.advisory.firstDraw) window.advisory.firstDraw = performance.now();

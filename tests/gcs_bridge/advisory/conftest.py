@@ -12,6 +12,7 @@ import pytest
 from gcs_bridge.advisory import AdvisoryServer, BusLink, StateStore
 from gcs_bridge.bus.schemas import Keys
 from gcs_bridge.bus.session import open_session
+from tests.gcs_bridge.advisory.chromium import ARGS, CHROMIUM
 from tests.gcs_bridge.advisory.feed import Minute, episode_minutes
 from tests.gcs_bridge.advisory.publisher import GroundStation, free_port
 
@@ -25,6 +26,17 @@ class Endpoint:
     @property
     def url(self) -> str:
         return self.server.url
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    """Debian's Chromium, headless (tests that use it are marked ``needs_chromium``)."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
 
 
 @pytest.fixture(scope="session")

@@ -1,60 +1,30 @@
 """The crew's page in Debian's headless Chromium (playwright), against real Zenoh sessions.
 
-Screenshots go to ``test-artifacts/`` (ignored by git): the tablet at 1280x800 and a phone.
+Screenshots go to ``test-artifacts/``: the tablet at 1280x800 and a phone.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 
 from gcs_bridge.bus.schemas import Keys, encode
+from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
 from tests.gcs_bridge.advisory.conftest import until
 from tests.gcs_bridge.advisory.publisher import GroundStation
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-ARTIFACTS = Path(__file__).resolve().parents[3] / "test-artifacts"
 KEYS = Keys("demo")
 
-pytestmark = pytest.mark.skipif(
-    not os.access(CHROMIUM, os.X_OK), reason="needs Debian's chromium (make test installs it)"
-)
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[object]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield b
-        b.close()
+pytestmark = needs_chromium
 
 
 @pytest.fixture
 def page(browser) -> Iterator[object]:
-    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    context = browser.new_context(viewport=TABLET)
     p = context.new_page()
     yield p
     context.close()
-
-
-def _shot(page, name: str) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / f"advisory-{name}.png"))
 
 
 def _ready(gcs, endpoint, payloads) -> None:
@@ -79,14 +49,14 @@ def test_the_map_is_drawn_within_a_second_of_loading_and_follows_updates(
     page.wait_for_function("document.getElementById('t-min').textContent === '33'")
     assert "POINT" in page.locator("#drop-info").inner_text()
     assert page.locator("#dispatch").is_visible()  # early dispatch recommended from t = 30
-    _shot(page, "tablet-1280x800")
+    shot(page, "tablet-1280x800")
     pixels = "document.getElementById('map').toDataURL()"
     before, draws = page.evaluate(pixels), page.evaluate("window.advisory.draws")
     page.locator("#toggle-unc").click()
     assert page.locator("#toggle-unc").get_attribute("aria-pressed") == "true"
     page.wait_for_function(f"window.advisory.draws > {draws}")
     assert page.evaluate(pixels) != before  # the uncertainty is drawn
-    _shot(page, "tablet-uncertainty")
+    shot(page, "tablet-uncertainty")
 
 
 def test_ground_station_lost_shows_and_clears_when_it_returns(
@@ -101,7 +71,7 @@ def test_ground_station_lost_shows_and_clears_when_it_returns(
     page.locator("#lost").wait_for(state="visible")
     assert "GROUND STATION LOST" in page.locator("#lost").inner_text()
     assert page.locator("#ack").is_disabled()
-    _shot(page, "ground-station-lost")
+    shot(page, "ground-station-lost")
     second = GroundStation(zenoh_endpoint)
     try:
         second.latest = {k: encode(p) for k, p in minutes[22].payloads.items()}
@@ -148,6 +118,6 @@ def test_the_page_fits_a_phone(gcs, endpoint, minutes, browser):
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= 390  # no sideways scrolling
         assert page.locator("#ack").bounding_box()["width"] > 300
-        _shot(page, "phone")
+        shot(page, "phone")
     finally:
         context.close()

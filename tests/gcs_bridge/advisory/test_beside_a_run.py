@@ -1,0 +1,127 @@
+"""The crew's tablet beside a real run, as users start them: `wildfire-gcs run` (two spawned
+MAVLink vehicles, Zenoh on a free port) and `wildfire-gcs advisory` as processes, the page
+in headless Chromium. Screenshots of the real run go to ``test-artifacts/``."""
+
+from __future__ import annotations
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
+from tests.gcs_bridge.advisory.publisher import free_port
+from tests.gcs_bridge.bus.conftest import wait_until
+from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP
+
+pytestmark = [pytest.mark.slow, needs_chromium]
+
+CREW = "crew1"
+#: long enough to outlast the test: it stops the run itself, after the second advised drop
+MINUTES = "40"
+T_MIN = "document.getElementById('t-min').textContent"
+
+
+def _accepting(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+            return True
+    except OSError:
+        return False
+
+
+def _json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "gcs_bridge", *args]
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(10)
+
+
+def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_path, browser):
+    zport, hport = free_port(), free_port()
+    zenoh = f"tcp/127.0.0.1:{zport}"
+    out = tmp_path / "run"
+    argv = [a for a in RUN if a != "--no-zenoh"]
+    run_cmd = _cli("run", *argv, "--minutes", MINUTES, "--speedup", SPEEDUP,
+                   "--zenoh-listen", zenoh, "--out", str(out))  # fmt: skip
+    with (tmp_path / "run.log").open("wb") as log:
+        run = subprocess.Popen(run_cmd, stdout=log, stderr=subprocess.STDOUT)
+    advisory = None
+    context = browser.new_context(viewport=TABLET)
+    try:
+        assert wait_until(lambda: _accepting(zport) or run.poll() is not None, 60.0)
+        assert run.poll() is None, (tmp_path / "run.log").read_text()
+        advisory = subprocess.Popen(
+            _cli("advisory", "--zenoh-connect", zenoh, "--port", str(hport), "--crew", CREW),
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert f"http://127.0.0.1:{hport}/" in advisory.stderr.readline()
+        page = context.new_page()
+        page.goto(f"http://127.0.0.1:{hport}/")
+
+        # the map and the drones, as the vehicles' telemetry places them
+        page.wait_for_function("window.advisory && window.advisory.draws > 0", timeout=60_000)
+        assert page.locator("#map-empty").is_hidden() and page.locator("#lost").is_hidden()
+        drones = "Object.keys(window.advisory.state.entries).filter(k => k.includes('/aircraft/'))"
+        page.wait_for_function(f"{drones}.length >= 2", timeout=10_000)
+        assert {"wildfire/demo/aircraft/uas-1", "wildfire/demo/aircraft/uas-2"} <= set(
+            page.evaluate(drones)
+        )
+        assert "Case 1" in page.locator("#incident-name").inner_text()
+        first = int(page.locator("#t-min").inner_text())
+        page.wait_for_function(f"Number({T_MIN}) > {first}", timeout=30_000)
+
+        # the first advised drop (of minute 15): acknowledged from the page
+        page.locator("#ack").click(timeout=60_000)  # enabled while a drop is advised
+        page.wait_for_function(
+            "document.getElementById('ack').textContent === 'DROP ACKNOWLEDGED'", timeout=10_000
+        )
+        status = page.locator("#ack-status").inner_text()
+        assert status.startswith("sent for the drop at t = 15"), status
+        shot(page, "real-run-acknowledged")
+        assert wait_until(lambda: _json(out / "acks.json") is not None, 30.0)
+        (ack,) = _json(out / "acks.json")["acks"]
+        assert ack["crew"] == CREW and ack["drop_t_min"] == 15
+
+        # mid-fire, the next drop advised with its keep-out: the tablet at 1280x800
+        page.wait_for_function(
+            f"Number({T_MIN}) >= 18 && !document.getElementById('ack').disabled", timeout=60_000
+        )
+        page.wait_for_function(f"{drones}.some(k => k.endsWith('/helo-1'))", timeout=10_000)
+        shot(page, "real-run-1280x800")
+
+        # the run is stopped: the page says so, the run's folder keeps the ack
+        run.send_signal(signal.SIGTERM)
+        assert run.wait(60) == 130
+        page.locator("#lost").wait_for(state="visible", timeout=30_000)
+        assert "GROUND STATION LOST" in page.locator("#lost").inner_text()
+        assert page.locator("#ack").is_disabled()
+        shot(page, "real-run-ground-station-lost")
+        s = _json(out / "summary.json")
+        assert s["status"] == "interrupted" and s["zenoh"]["acks_received"] == 1
+        assert _json(out / "acks.json")["acks"] == [ack]
+    finally:
+        context.close()
+        _stop(run)
+        if advisory is not None:
+            advisory.send_signal(signal.SIGINT)
+            try:
+                advisory.wait(30)
+            finally:
+                _stop(advisory)
+                advisory.stderr.close()
