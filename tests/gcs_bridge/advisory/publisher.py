@@ -1,10 +1,14 @@
-"""A small ground station for the endpoint's tests, until the bus branch's publisher lands.
+"""A ground station for the endpoint's tests that can do what the real one never does.
 
-It does what the real one does on the wire (gcs_bridge.bus): puts JSON payloads on the
-incident's keys, keeps the latest of each and answers queries on ``wildfire/<incident>/**``
-with them, holds the liveliness token ``wildfire/<incident>/alive/gcs`` while open, and
-records the acknowledgements that arrive on ``ack/*``. Real Zenoh sessions, listening on a
-loopback endpoint (optionally with a ``--zenoh-config`` file, e.g. the secured one).
+The real one (:class:`gcs_bridge.bus.publisher.IncidentPublisher`) refuses to send a
+payload its receivers would refuse; these tests must send malformed and forged bytes and
+preload a restarted station's cache. On the wire it behaves as the real one: puts JSON
+payloads on the incident's keys, keeps the latest of each and answers queries on
+``wildfire/<incident>/**`` with them, holds the liveliness token
+``wildfire/<incident>/alive/gcs`` while open, and records the acknowledgements that arrive
+on ``ack/*``. Real Zenoh sessions, listening on a loopback endpoint (optionally with a
+``--zenoh-config`` file, e.g. the secured one). The payloads it sends are the real
+publisher's (:mod:`tests.gcs_bridge.advisory.feed`).
 """
 
 from __future__ import annotations

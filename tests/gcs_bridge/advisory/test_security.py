@@ -105,8 +105,8 @@ def test_a_belief_forged_with_a_tablets_credentials_reaches_nobody_but_its_ack_d
     # the ground station's subscriber saw its own puts and crew1's ack, nothing forged
     assert all(b'"t_min":999' not in data for _, data in gcs.received)
     assert [k for k, _ in gcs.acks] == [KEYS.ack("crew1")]
-    assert crew2.store.get(KEYS.belief).payload["t_min"] == 25
-    assert crew2.store.get(KEYS.advisory).payload["t_min"] == 25
+    for key in (KEYS.belief, KEYS.advisory):  # the ground station's own, not the forgeries
+        assert crew2.store.get(key).payload == minutes[25].payloads[key]
     assert crew2.store.get(KEYS.ack("crew2")) is None
 
 

@@ -80,8 +80,8 @@ def test_cot_has_the_aircraft_drop_and_keepout_with_stable_uids(fed, minutes):
     doc = ET.fromstring(_get(fed.url + "/cot.xml")[2])
     events = {e.get("uid"): e for e in doc.iter("event")}
     types = {uid: e.get("type") for uid, e in events.items()}
-    assert types["wildfire.demo.aircraft.uas1"] == "a-f-A-M-H-Q"
-    assert types["wildfire.demo.aircraft.heli1"] == "a-f-A-C-H"
+    assert types["wildfire.demo.aircraft.uas-1"] == "a-f-A-M-H-Q"
+    assert types["wildfire.demo.aircraft.helo-1"] == "a-f-A-C-H"
     assert types["wildfire.demo.drop.0"] == "b-m-p-w"
     assert types["wildfire.demo.keepout.0"] == "u-d-f"
     for e in events.values():
