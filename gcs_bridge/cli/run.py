@@ -275,6 +275,10 @@ def run(args: argparse.Namespace) -> int:
             f"uploaded, {mav['upload_failures']} failed uploads"
             + (f", vehicles lost: {lost}" if lost else "")
         )
+    bus = writer.extra.get("zenoh")
+    if bus is not None:
+        sent = sum(v for k, v in bus.items() if k.startswith("published_"))
+        print(f"Zenoh: {sent} messages published, {bus['acks_received']} acknowledgements received")
     print(f"output: {out}")
     return 0
 

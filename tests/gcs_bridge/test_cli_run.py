@@ -146,3 +146,20 @@ def test_a_run_stopped_midway_keeps_its_minutes_and_says_it_was_interrupted(tmp_
     assert summary["minutes_done"] == len(rows)
     with np.load(out / "maps.npz") as maps:
         assert maps["fire"].shape[0] >= 10  # checkpointed every 10 minutes
+
+
+def test_a_run_on_zenoh_ends_with_what_it_published(tmp_path, capsys):
+    from tests.gcs_bridge.bus.conftest import free_port
+
+    out = tmp_path / "run"
+    listen = f"tcp/127.0.0.1:{free_port()}"
+    args = ["run", "--no-mavlink", "--surveillance", "none", "--suppression", "none",
+            "--minutes", "3", "--zenoh-listen", listen, "--out", str(out),
+            "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    z = json.loads((out / "summary.json").read_text())["zenoh"]
+    sent = sum(v for k, v in z.items() if k.startswith("published_"))
+    assert z["published_belief"] == 3 and sent > 3
+    lines = capsys.readouterr().out.splitlines()
+    zenoh = f"Zenoh: {sent} messages published, 0 acknowledgements received"
+    assert lines[-2:] == [zenoh, f"output: {out}"]
