@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import csv
 import json
-import socket
 import threading
 import time
 from datetime import UTC, datetime
@@ -28,10 +27,9 @@ from gcs_bridge.cli.run import _controller, _load, _options, _settings
 from gcs_bridge.loop import run_loop
 from gcs_bridge.loop.frame import AirspaceMap
 from sim.drops import axis_of_advance
-from tests.gcs_bridge.bus.conftest import Inbox, TokenWatch, free_port, wait_until
+from tests.gcs_bridge.bus.conftest import Inbox, TokenWatch, accepting, free_port, wait_until
 from tests.gcs_bridge.bus.schema_files import schema_errors
-from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP, maps, summary
-from tests.gcs_bridge.loop.test_loopback import FenceLog, _drop_of
+from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP, FenceLog, drop_of, maps, summary
 
 pytestmark = pytest.mark.slow
 
@@ -84,14 +82,6 @@ class CrewAck:
         self.session.put(KEYS.ack(CREW), encode(self.sent), encoding=ENCODING)
 
 
-def _accepting(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-            return True
-    except OSError:
-        return False
-
-
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """The run, what a subscriber connected from its start received, and the hooks."""
@@ -121,7 +111,7 @@ def run(tmp_path_factory):
     thread = threading.Thread(target=fly, args=([fences, ack, late],), daemon=True)
     thread.start()  # the session listens first, then the vehicles take off
     try:
-        assert wait_until(lambda: _accepting(port) or "error" in done, 30.0)
+        assert wait_until(lambda: accepting(port) or "error" in done, 30.0)
         assert "error" not in done, done.get("error")
         session = open_session(connect=[endpoint])
         with_session.append(session)
@@ -185,7 +175,7 @@ def test_the_advisory_keepout_is_the_fence_polygon_the_vehicles_got(run):
             for entry, fence in zip(advised["drops"], exclusions, strict=True):
                 assert np.allclose(entry["keepout"], fence.vertices, atol=1.5e-7, rtol=0)
                 label = f"{entry['type']}@{entry['row']},{entry['col']}"
-                assert fence == where.keepout(axis_of_advance(_drop_of(label), sc))
+                assert fence == where.keepout(axis_of_advance(drop_of(label), sc))
     assert np.allclose(advised["keepout"], advised["drops"][0]["keepout"])
 
 

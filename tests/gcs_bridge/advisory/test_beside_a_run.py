@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import signal
-import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +14,7 @@ import pytest
 
 from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
 from tests.gcs_bridge.advisory.publisher import free_port
-from tests.gcs_bridge.bus.conftest import wait_until
+from tests.gcs_bridge.bus.conftest import accepting, wait_until
 from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP
 
 pytestmark = [pytest.mark.slow, needs_chromium]
@@ -24,14 +23,6 @@ CREW = "crew1"
 #: long enough to outlast the test: it stops the run itself, after the second advised drop
 MINUTES = "40"
 T_MIN = "document.getElementById('t-min').textContent"
-
-
-def _accepting(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-            return True
-    except OSError:
-        return False
 
 
 def _json(path: Path) -> dict | None:
@@ -63,7 +54,7 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
     advisory = None
     context = browser.new_context(viewport=TABLET)
     try:
-        assert wait_until(lambda: _accepting(zport) or run.poll() is not None, 60.0)
+        assert wait_until(lambda: accepting(zport) or run.poll() is not None, 60.0)
         assert run.poll() is None, (tmp_path / "run.log").read_text()
         advisory = subprocess.Popen(
             _cli("advisory", "--zenoh-connect", zenoh, "--port", str(hport), "--crew", CREW),

@@ -23,6 +23,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def accepting(port: int) -> bool:
+    """Whether something accepts TCP connections on ``127.0.0.1:port`` (a session listening)."""
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+            return True
+    except OSError:
+        return False
+
+
 def wait_until(condition: Callable[[], object], timeout: float = 10.0) -> bool:
     """Poll ``condition`` until it holds; False after ``timeout`` (a network bound, not a
     speed claim)."""

@@ -12,11 +12,16 @@ import pytest
 
 from gcs_bridge.cli import main
 from gcs_bridge.loop.vehicles import free_udp_port
+from mission import FencePlan, MissionType
+from sim.drops import Drop
+from sim.scenario import load_case
 
 #: one short run: the drones on station at 5, a drop at 15 advised at 13
 RUN = ["--case", "1", "--spread", "moderate", "--seed", "2", "--minutes", "17",
        "--iterations", "20", "--no-zenoh", "--no-progress"]  # fmt: skip
 SPEEDUP = "20"
+SCENARIO = load_case(1, "moderate")
+FENCE_MINUTES = (11, 12, 13, 14, 15, 16)  # around the drop at 15 (advised at 13)
 METRICS = ("resources_destroyed", "burning_cells", "burned_cells", "ring_radius_m", "status",
            "drops", "belief_accuracy", "belief_accuracy_burning", "minutes")  # fmt: skip
 
@@ -52,3 +57,28 @@ def stop(procs: list[subprocess.Popen]) -> None:
         p.terminate()
     for p in procs:
         p.wait(10)
+
+
+def drop_of(label: str) -> Drop:
+    """``point@45,53`` -> the drop (the label of :meth:`sim.drops.Drop.label`)."""
+    name, _, cell = label.partition("@")
+    row, col = (int(v) for v in cell.split(","))
+    kind = [d.name for d in SCENARIO.suppression.drops].index(name)
+    return Drop(row, col, kind)
+
+
+class FenceLog:
+    """A minute hook: downloads the fence of both vehicles at ``FENCE_MINUTES``."""
+
+    def __init__(self) -> None:
+        self.fences: dict[int, dict[int, FencePlan]] = {}
+
+    def __call__(self, record, fleet) -> None:
+        if record.t not in FENCE_MINUTES:
+            return
+        got = {}
+        for drone in fleet.drones:
+            down = fleet.station.download(drone.sysid, MissionType.FENCE)
+            assert down.ok, down.describe()
+            got[drone.sysid] = FencePlan.from_items(down.items)
+        self.fences[record.t] = got

@@ -13,14 +13,16 @@ from pymavlink import mavutil
 from gcs_bridge.cli import main
 from gcs_bridge.loop import LoopConfig, LoopOptions, run_loop
 from gcs_bridge.loop.frame import AirspaceMap
-from mission import FencePlan, MissionType
 from planners import make_controller
-from sim.drops import Drop, axis_of_advance
-from sim.scenario import load_case
+from sim.drops import axis_of_advance
 from tests.gcs_bridge.loop.conftest import (
+    FENCE_MINUTES,
     METRICS,
     RUN,
+    SCENARIO,
     SPEEDUP,
+    FenceLog,
+    drop_of,
     listening_vehicle,
     maps,
     stop,
@@ -28,34 +30,6 @@ from tests.gcs_bridge.loop.conftest import (
 )
 
 pytestmark = pytest.mark.slow
-
-SCENARIO = load_case(1, "moderate")
-FENCE_MINUTES = (11, 12, 13, 14, 15, 16)  # around the drop at 15 (advised at 13)
-
-
-def _drop_of(label: str) -> Drop:
-    """``point@45,53`` -> the drop (the label of :meth:`sim.drops.Drop.label`)."""
-    name, _, cell = label.partition("@")
-    row, col = (int(v) for v in cell.split(","))
-    kind = [d.name for d in SCENARIO.suppression.drops].index(name)
-    return Drop(row, col, kind)
-
-
-class FenceLog:
-    """A minute hook: downloads the fence of both vehicles at ``FENCE_MINUTES``."""
-
-    def __init__(self) -> None:
-        self.fences: dict[int, dict[int, FencePlan]] = {}
-
-    def __call__(self, record, fleet) -> None:
-        if record.t not in FENCE_MINUTES:
-            return
-        got = {}
-        for drone in fleet.drones:
-            down = fleet.station.download(drone.sysid, MissionType.FENCE)
-            assert down.ok, down.describe()
-            got[drone.sysid] = FencePlan.from_items(down.items)
-        self.fences[record.t] = got
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +63,7 @@ def test_keepout_fences_are_on_both_vehicles_exactly_around_each_drop(spawned):
     assert rows[15]["drops"], "the run has a drop at minute 15"
     for t in FENCE_MINUTES:
         # the fence seen at minute t is the one put up after minute t - 1's decision
-        advised = [_drop_of(d) for d in rows[t - 1]["planned_drops"].split(";") if d]
+        advised = [drop_of(d) for d in rows[t - 1]["planned_drops"].split(";") if d]
         expected = where.fence([axis_of_advance(d, SCENARIO) for d in advised])
         assert set(fences.fences[t]) == {1, 2}
         for plan in fences.fences[t].values():
