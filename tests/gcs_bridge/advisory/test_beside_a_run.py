@@ -1,6 +1,6 @@
-"""The crew's tablet beside a real run, as users start them: `wildfire-gcs run` (two spawned
-MAVLink vehicles, Zenoh on a free port) and `wildfire-gcs advisory` as processes, the page
-in headless Chromium. Screenshots of the real run go to ``test-artifacts/``."""
+"""The crew's tablet beside a real run, as users start them: `wildfire-gcs advisory` and then
+`wildfire-gcs run` (two spawned MAVLink vehicles, Zenoh on a free port) as processes, the
+page in headless Chromium. Screenshots of the real run go to ``test-artifacts/``."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 
 from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
 from tests.gcs_bridge.advisory.publisher import free_port
-from tests.gcs_bridge.bus.conftest import accepting, wait_until
+from tests.gcs_bridge.bus.conftest import wait_until
 from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP
 
 pytestmark = [pytest.mark.slow, needs_chromium]
@@ -49,25 +49,26 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
     argv = [a for a in RUN if a != "--no-zenoh"]
     run_cmd = _cli("run", *argv, "--minutes", MINUTES, "--speedup", SPEEDUP,
                    "--zenoh-listen", zenoh, "--out", str(out))  # fmt: skip
-    with (tmp_path / "run.log").open("wb") as log:
-        run = subprocess.Popen(run_cmd, stdout=log, stderr=subprocess.STDOUT)
-    advisory = None
+    advisory = subprocess.Popen(
+        _cli("advisory", "--zenoh-connect", zenoh, "--port", str(hport), "--crew", CREW),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    run = None
     context = browser.new_context(viewport=TABLET)
     try:
-        assert wait_until(lambda: accepting(zport) or run.poll() is not None, 60.0)
-        assert run.poll() is None, (tmp_path / "run.log").read_text()
-        advisory = subprocess.Popen(
-            _cli("advisory", "--zenoh-connect", zenoh, "--port", str(hport), "--crew", CREW),
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        # the crew's tablet is up first: it waits for the ground station
         assert f"http://127.0.0.1:{hport}/" in advisory.stderr.readline()
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{hport}/")
+        page.locator("#lost").wait_for(state="visible", timeout=10_000)
+        assert page.locator("#map-empty").is_visible()
+        with (tmp_path / "run.log").open("wb") as log:
+            run = subprocess.Popen(run_cmd, stdout=log, stderr=subprocess.STDOUT)
 
         # the map and the drones, as the vehicles' telemetry places them
-        page.wait_for_function("window.advisory && window.advisory.draws > 0", timeout=60_000)
-        assert page.locator("#map-empty").is_hidden() and page.locator("#lost").is_hidden()
+        page.locator("#map-empty").wait_for(state="hidden", timeout=60_000)
+        assert page.locator("#lost").is_hidden() and page.evaluate("window.advisory.draws") > 0
         drones = "Object.keys(window.advisory.state.entries).filter(k => k.includes('/aircraft/'))"
         page.wait_for_function(f"{drones}.length >= 2", timeout=10_000)
         assert {"wildfire/demo/aircraft/uas-1", "wildfire/demo/aircraft/uas-2"} <= set(
@@ -108,11 +109,11 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
         assert _json(out / "acks.json")["acks"] == [ack]
     finally:
         context.close()
-        _stop(run)
-        if advisory is not None:
-            advisory.send_signal(signal.SIGINT)
-            try:
-                advisory.wait(30)
-            finally:
-                _stop(advisory)
-                advisory.stderr.close()
+        if run is not None:
+            _stop(run)
+        advisory.send_signal(signal.SIGINT)
+        try:
+            advisory.wait(30)
+        finally:
+            _stop(advisory)
+            advisory.stderr.close()
