@@ -23,9 +23,9 @@ from benchmarks._common import Result
 from gcs_bridge.advisory import AdvisoryServer, BusLink, StateStore
 from gcs_bridge.bus.schemas import Keys, encode
 from gcs_bridge.bus.session import open_session
+from tests.gcs_bridge.advisory.chromium import ARGS, CHROMIUM
 from tests.gcs_bridge.advisory.feed import episode_minutes
 from tests.gcs_bridge.advisory.publisher import GroundStation, free_port
-from tests.gcs_bridge.advisory.test_browser import ARGS, CHROMIUM
 
 UPDATES = 200
 RATE_HZ = 10.0
