@@ -35,7 +35,7 @@ from sim.episode import (
 )
 from sim.scenario import Scenario
 
-__all__ = ["KeepAlive", "LoopOptions", "Stopped", "run_loop", "start_fleet"]
+__all__ = ["KeepAlive", "LoopOptions", "Stopped", "cell_tracks", "run_loop", "start_fleet"]
 
 MinuteHook = Callable[[MinuteRecord, "MavlinkFleet | None"], None]
 
@@ -134,11 +134,7 @@ class _Minutes:
                 (t_min, sysid, f.lat, f.lon, f.alt_m, *f.point)
                 for t_min, sysid, f in self.fleet.take_tracks()
             ]
-        rows = []
-        for k, cell in enumerate(record.drones or ()):
-            lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
-            rows.append((float(record.t), k + 1, lat, lon, self.where.ground_m + agl, *cell))
-        return rows
+        return cell_tracks(record, self.where)
 
     def aircraft(self, record: MinuteRecord) -> list[dict[str, Any]]:
         if self.fleet is not None:
@@ -178,6 +174,15 @@ class _Minutes:
             link = "link ok" if d.live else "LINK LOST"
             lines.append(DroneStatus(f"uas-{d.sysid}", p, link, self.fleet.progress(d)))
         return lines
+
+
+def cell_tracks(record: MinuteRecord, where: AirspaceMap) -> list[tuple[float, ...]]:
+    """tracks.csv rows of in-process drones: each drone at its cell's centre, once a minute."""
+    rows = []
+    for k, cell in enumerate(record.drones or ()):
+        lat, lon, agl = where.geodetic(cell)  # type: ignore[arg-type]
+        rows.append((float(record.t), k + 1, lat, lon, where.ground_m + agl, *cell))
+    return rows
 
 
 def run_loop(

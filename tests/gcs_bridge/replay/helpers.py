@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from gcs_bridge.loop.frame import AirspaceMap
+from gcs_bridge.loop.runner import cell_tracks
 from gcs_bridge.output import RunWriter
 from sim.episode import Idle, run_episode
 from sim.scenario import load_case
@@ -19,9 +21,11 @@ def stopped_run(out, minutes_done, *, abort):
     scenario = load_case(1, spread="rapid")
     settings = {"case": 1, "scenario": "case1", "scenario_file": None, "spread": "rapid"}
     writer = RunWriter(out, scenario, settings, every=10)
+    where = AirspaceMap(scenario)
 
-    def on_minute(record):
+    def on_minute(record):  # what `run --no-mavlink` writes each minute
         writer(record)
+        writer.tracks(cell_tracks(record, where))
         if record.t == minutes_done - 1:
             raise _Killed
 
@@ -30,5 +34,5 @@ def stopped_run(out, minutes_done, *, abort):
     if abort:
         writer.abort("stopped by SIGINT")
     else:
-        writer._csv_file.close()  # the OS closes a killed process's files; rows were flushed
+        writer._close_files()  # the OS closes a killed process's files; rows were flushed
     return out

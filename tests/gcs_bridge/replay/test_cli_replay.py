@@ -28,7 +28,8 @@ def test_replay_writes_a_gif_with_the_drones_where_the_timeline_says(run_copy, c
     assert main(["replay", str(run_copy), "--every", "3", "--no-progress"]) == 0
     gif = run_copy / "replay.gif"  # the default output
     out = capsys.readouterr().out
-    assert "9 frames (25 minutes, drones from timeline.csv)" in out and str(gif) in out
+    # an in-process run's tracks.csv: the timeline's cells, once a minute
+    assert "9 frames (25 minutes, drones from tracks.csv)" in out and str(gif) in out
     with Image.open(gif) as im:
         assert (im.n_frames, im.size) == (9, (800, 312))  # minutes 0, 3, ..., 24
         assert im.info["duration"] == 100  # 10 frames per second

@@ -21,9 +21,10 @@ def _timeline(folder):
         return list(csv.DictReader(f))
 
 
-def test_each_frame_shows_the_drones_in_the_timeline_cells(short_run):
-    run = load_run(short_run)
-    rows = _timeline(short_run)
+def test_each_frame_shows_the_drones_in_the_timeline_cells(run_copy):
+    (run_copy / "tracks.csv").unlink()  # a folder without telemetry fixes: the timeline's cells
+    run = load_run(run_copy)
+    rows = _timeline(run_copy)
     assert run.tracks_from == "timeline.csv"
     assert [f.t for f in frames(run)] == list(range(25))
     for frame, row in zip(frames(run), rows, strict=True):

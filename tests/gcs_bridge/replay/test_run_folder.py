@@ -88,7 +88,10 @@ BREAKAGES = {
         "line 3: t_min should be 1",
     ),
     "unknown drop type": (lambda f: _edit_timeline(f, "line_", "zigzag_"), "is not NAME@ROW,COL"),
-    "malformed drones": (lambda f: _edit_timeline(f, '"0,0,3;', '"0,0;'), "drones '0,0;"),
+    "malformed drones": (  # read from the timeline when there is no tracks.csv
+        lambda f: (f / "tracks.csv").unlink() or _edit_timeline(f, '"0,0,3;', '"0,0;'),
+        "drones '0,0;",
+    ),
     "maps not npz": (
         lambda f: (f / "maps.npz").write_bytes(b"PK\x03\x04 torn"),
         "not a readable .npz",
