@@ -19,7 +19,7 @@ from typing import Any
 from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.helicopters import HelicopterModel, helicopter_aircraft
-from gcs_bridge.loop.publisher import Publisher, PublisherOptions, open_publisher
+from gcs_bridge.loop.publisher import NullPublisher, Publisher, PublisherOptions, open_publisher
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
@@ -35,7 +35,7 @@ from sim.episode import (
 )
 from sim.scenario import Scenario
 
-__all__ = ["KeepAlive", "LoopOptions", "Stopped", "run_loop", "start_fleet"]
+__all__ = ["KeepAlive", "LoopOptions", "Stopped", "cell_tracks", "run_loop", "start_fleet"]
 
 MinuteHook = Callable[[MinuteRecord, "MavlinkFleet | None"], None]
 
@@ -111,10 +111,18 @@ class _Minutes:
         if fleet is not None:
             self.writer.extra["mavlink"] = fleet.summary()
         self.publisher.on_minute(record, self.aircraft(record))
+        self.flush_bus()
         for hook in self.hooks:
             hook(record, fleet)
         self.advance(record, self.drone_lines(record), self.next_drop(record.t))
         self.interrupt()
+
+    def flush_bus(self) -> None:
+        """The Zenoh counters for summary.json and the crew's acknowledgements so far
+        (acks.json), every minute: a stopped run keeps those of its last whole minute."""
+        if not isinstance(self.publisher, NullPublisher):
+            self.writer.extra["zenoh"] = self.publisher.counters()
+        self.writer.acks(self.publisher.acks())
 
     def next_drop(self, t: int) -> int | None:
         tl = self.scenario.timeline
@@ -126,11 +134,7 @@ class _Minutes:
                 (t_min, sysid, f.lat, f.lon, f.alt_m, *f.point)
                 for t_min, sysid, f in self.fleet.take_tracks()
             ]
-        rows = []
-        for k, cell in enumerate(record.drones or ()):
-            lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
-            rows.append((float(record.t), k + 1, lat, lon, self.where.ground_m + agl, *cell))
-        return rows
+        return cell_tracks(record, self.where)
 
     def aircraft(self, record: MinuteRecord) -> list[dict[str, Any]]:
         if self.fleet is not None:
@@ -170,6 +174,15 @@ class _Minutes:
             link = "link ok" if d.live else "LINK LOST"
             lines.append(DroneStatus(f"uas-{d.sysid}", p, link, self.fleet.progress(d)))
         return lines
+
+
+def cell_tracks(record: MinuteRecord, where: AirspaceMap) -> list[tuple[float, ...]]:
+    """tracks.csv rows of in-process drones: each drone at its cell's centre, once a minute."""
+    rows = []
+    for k, cell in enumerate(record.drones or ()):
+        lat, lon, agl = where.geodetic(cell)  # type: ignore[arg-type]
+        rows.append((float(record.t), k + 1, lat, lon, where.ground_m + agl, *cell))
+    return rows
 
 
 def run_loop(
@@ -220,9 +233,7 @@ def run_loop(
             writer.extra["mavlink"] = fleet.summary()
             separation, incursions = fleet.safety()
             result.summary.update(min_drone_separation_m=separation, keepout_incursions=incursions)
-        if options.publisher.enabled:
-            writer.extra["zenoh"] = publisher.counters()
-        writer.acks(publisher.acks())
+        glue.flush_bus()
         writer.finish(result.summary)
         state = "finished"
         return result, writer
