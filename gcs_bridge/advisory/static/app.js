@@ -157,13 +157,14 @@
     $("t-min").textContent = t === null ? "-" : String(t);
     const info = one("incident");
     $("incident-name").textContent = info ? info.payload.name : (S.incident || "-");
+    const alive = S.link.alive && S.connected;
     const age = $("age");
     if (b) {
       const s = Math.max(0, n - b.received);
       age.textContent = `data ${s < 90 ? Math.round(s) + " s" : Math.round(s / 60) + " min"} old`;
-      age.className = "pill " + (s < 10 ? "ok" : s < 70 ? "warn" : "bad");
+      // frozen data is never shown as fresh: without the ground station the pill is red
+      age.className = "pill " + (!alive ? "bad" : s < 10 ? "ok" : s < 70 ? "warn" : "bad");
     } else { age.textContent = "no data"; age.className = "pill bad"; }
-    const alive = S.link.alive && S.connected;
     const pill = $("link-pill");
     pill.textContent = alive ? "GCS OK" : "GCS LOST"; pill.className = "pill " + (alive ? "ok" : "bad");
     $("lost").hidden = !S.connected || S.link.alive;
@@ -175,7 +176,7 @@
     if (ed && ed.recommended) $("dispatch-detail").textContent = ed.predicted_ring_m ? `predicted ring ${Math.round(ed.predicted_ring_m)} m` : "";
     const ds = drops(), next = a ? a.payload.next_drop_t_min : null;
     const cd = $("countdown");
-    if (next !== null && next !== undefined && t !== null) {
+    if (alive && next !== null && next !== undefined && t !== null) {  // no countdown from frozen data
       const base = Math.max(...Object.values(S.entries).filter((e) => e.payload.t_min === t).map((e) => e.received));
       cd.textContent = mmss((next - t) * 60 - (n - base));
     } else cd.textContent = "--:--";
@@ -188,6 +189,7 @@
     ack.disabled = !alive || dropT === null || done;
     ack.classList.toggle("done", !!done);
     ack.textContent = done ? "DROP ACKNOWLEDGED" : "ACKNOWLEDGE DROP";
+    if (ack.dataset.dropT !== (dropT === null ? "" : String(dropT))) $("ack-status").textContent = "";
     ack.dataset.dropT = dropT === null ? "" : String(dropT);
   }
   $("ack").addEventListener("click", async () => {

@@ -71,6 +71,9 @@ def test_ground_station_lost_shows_and_clears_when_it_returns(
     page.locator("#lost").wait_for(state="visible")
     assert "GROUND STATION LOST" in page.locator("#lost").inner_text()
     assert page.locator("#ack").is_disabled()
+    # frozen data is not dressed as live: no countdown, the data-age pill red
+    page.wait_for_function("document.getElementById('countdown').textContent === '--:--'")
+    assert "bad" in (page.locator("#age").get_attribute("class") or "")
     shot(page, "ground-station-lost")
     second = GroundStation(zenoh_endpoint)
     try:
