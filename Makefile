@@ -27,13 +27,18 @@ RUN_ARGS ?= --case 1 --spread moderate --surveillance uncertainty --suppression 
 run: $(STAMP)
 	$(BIN)/wildfire-gcs run $(RUN_ARGS)
 
-# The advisory page's tests drive Debian's Chromium through playwright (no browser download).
+# The advisory page's tests drive Debian's Chromium through playwright (no browser download);
+# the replay's MP4 tests need ffmpeg.
 CHROMIUM := /usr/bin/chromium
+FFMPEG := /usr/bin/ffmpeg
 $(CHROMIUM):
 	apt-get install -y --no-install-recommends chromium || \
 		(apt-get update && apt-get install -y --no-install-recommends chromium)
+$(FFMPEG):
+	apt-get install -y --no-install-recommends ffmpeg || \
+		(apt-get update && apt-get install -y --no-install-recommends ffmpeg)
 
-test: $(TEST_STAMP) | $(CHROMIUM)
+test: $(TEST_STAMP) | $(CHROMIUM) $(FFMPEG)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
