@@ -8,12 +8,14 @@ north or south side), nearest the fire first. Thereafter every drop is aimed at 
 the believed-burning cell furthest from the fire origin, with the line drop whose axis is
 closest to perpendicular to the head's direction from the origin (a north-south drop for a
 head east or west of the origin). A second helicopter aims at the furthest burning cell the
-first drop does not cover.
+first drop does not cover. A drop that ``feasible`` does not admit (its keep-out cannot be
+cleared in time) is held, with those after it; a held wet-line drop stays first in the queue.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -95,7 +97,12 @@ class FirefightingPlanner:
         self.scenario = scenario
         self.queue: list[Drop] | None = None
 
-    def plan(self, view: View, n_drops: int) -> tuple[tuple[Drop, ...], dict[str, Any]]:
+    def plan(
+        self,
+        view: View,
+        n_drops: int,
+        feasible: Callable[[tuple[Drop, ...]], bool] | None = None,
+    ) -> tuple[tuple[Drop, ...], dict[str, Any]]:
         sc = self.scenario
         burning = view.belief.burning.copy()
         if not burning.any():
@@ -108,13 +115,13 @@ class FirefightingPlanner:
             self.queue = [d for a in areas for d in wet_line(a, burning, sc)]
         drops: list[Drop] = []
         while len(drops) < n_drops:
-            if self.queue:
-                drops.append(self.queue.pop(0))
-                continue
-            drop = head_drop(burning, sc)
-            if drop is None:
+            drop = self.queue[0] if self.queue else head_drop(burning, sc)
+            if drop is None or (feasible is not None and not feasible((*drops, drop))):
                 break
             drops.append(drop)
+            if self.queue:
+                self.queue.pop(0)
+                continue
             full, partial = drop_cells(drop, sc)
             for cells in (full, partial):
                 burning[cells[:, 0], cells[:, 1]] = False

@@ -12,18 +12,25 @@ dispatch, when present, is asked first.
 
 Once advised (planned this minute or pending), the drops' keep-outs are a hard rule for the
 surveillance planner until they fall (``keepouts``, ``keepout_t``); a drone whose vehicle is
-lost (``View.lost``) is held. Both are passed only when they apply.
+lost (``View.lost``) is held. Both are passed only when they apply. The rule binds the
+suppression side too: with drones flying, the suppression planner is told which drops it may
+advise (``feasible``), those whose keep-outs both drones can clear by the drop minute under the
+surveillance planner's own rules (:meth:`planners.keepout.MoveRules.clearable`; a pair of drops
+is judged together). A helicopter with no such drop holds that drop: the drones stay where they
+are needed and nothing is dropped on them.
 
 Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas,
-aoa_t, *, keepouts, keepout_t, held) -> (joint action, info)``, a suppression planner
-``plan(view, n_drops) -> (drops, info)``.
+aoa_t, *, keepouts, keepout_t, held) -> (joint action, info)`` and ``rules_for(t, keepouts,
+keepout_t, held) -> MoveRules | None``, a suppression planner ``plan(view, n_drops, feasible)
+-> (drops, info)``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
+from planners.keepout import MoveRules
 from sim.airspace import Position
 from sim.belief import Belief
 from sim.drops import AOA, Drop, axis_of_advance
@@ -48,9 +55,18 @@ class SurveillancePlanning(Protocol):
         held: tuple[bool, bool] = (False, False),
     ) -> tuple[int, dict[str, Any]]: ...
 
+    def rules_for(
+        self, t: int, keepouts: Sequence[AOA], keepout_t: int | None, held: tuple[bool, bool]
+    ) -> MoveRules | None: ...
+
+
+Feasible = Callable[[tuple[Drop, ...]], bool]
+
 
 class SuppressionPlanning(Protocol):
-    def plan(self, view: View, n_drops: int) -> tuple[tuple[Drop, ...], dict[str, Any]]: ...
+    def plan(
+        self, view: View, n_drops: int, feasible: Feasible | None = None
+    ) -> tuple[tuple[Drop, ...], dict[str, Any]]: ...
 
 
 class DispatchPlanner(Protocol):
@@ -95,6 +111,19 @@ class HierarchicalPlanner:
             return self.last_drops, flown
         return (), None
 
+    def feasible(self, view: View) -> Feasible | None:
+        """Which drops may be advised now: those whose axes the drones can clear in time."""
+        surveillance, drones = self.surveillance, view.drones
+        if surveillance is None or drones is None:
+            return None
+
+        def clearable(drops: tuple[Drop, ...]) -> bool:
+            aoas = [axis_of_advance(d, view.scenario) for d in drops]
+            rules = surveillance.rules_for(view.t, aoas, view.next_drop_t, view.lost)
+            return rules is None or not rules.keepouts or rules.clearable(*drones)
+
+        return clearable
+
     def decide(self, view: View) -> Decision:
         info: dict[str, Any] = {}
         dispatch = False
@@ -108,7 +137,7 @@ class HierarchicalPlanner:
             assert view.next_drop_t is not None
             n = self.helicopters_at(view, view.next_drop_t)
             if n:
-                drops, extra = self.suppression.plan(view, n)
+                drops, extra = self.suppression.plan(view, n, self.feasible(view))
                 info.update(extra)
         if drops:
             self.last_drops = drops

@@ -15,6 +15,13 @@ exclusion polygon (:func:`mission.aoa_exclusion`, six vertices per end) has its 
 deeper into the fence it is deepest in. A drone that is *held* (its vehicle lost) may only
 hover.
 
+The rule binds the drop minute too: a drone inside the band may only make the moves from which
+it can still be clear of the band when the drop falls (with the other drone, apart), when
+such moves exist, and :meth:`MoveRules.clearable` tells the suppression side whether the drones can
+clear an axis in time at all, so that no drop is advised whose keep-out they cannot leave
+(:mod:`planners.hierarchical`). A drone clear of the band at the advisory stays clear: its moves
+keep their whole path out of the band.
+
 :class:`MoveRules` is consulted only when one of these applies, so without an active
 keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airspace`.
 """
@@ -22,7 +29,7 @@ keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airs
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -64,11 +71,15 @@ class MoveRules:
     until_depth: int = 0
     band_m: float = 0.0
     held: tuple[bool, bool] = (False, False)
+    _memo: dict[tuple[object, ...], bool] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
-    @property
-    def key(self) -> tuple[object, ...]:
-        """What the allowed moves depend on besides the cells (for caches)."""
-        return (self.keepouts, self.until_depth, self.band_m, self.held)
+    def key(self, depth: int) -> tuple[object, ...]:
+        """What the allowed moves at ``depth`` depend on besides the cells (for caches): how
+        many moves are left to clear a keep-out matters while one binds."""
+        return (depth if self.fenced(depth) else None, self.keepouts, self.until_depth,
+                self.band_m, self.held)
 
     def fenced(self, depth: int) -> bool:
         """Whether the keep-outs bind the move made at ``depth`` (arriving at depth + 1)."""
@@ -84,7 +95,35 @@ class MoveRules:
             return valid
         ok1, ok2 = self.moves(p1, 0, depth), self.moves(p2, 1, depth)
         kept = [a for a in valid if split_joint(a)[0] in ok1 and split_joint(a)[1] in ok2]
+        if kept and self.fenced(depth) and not (self.clear(p1) and self.clear(p2)):
+            # a drone in the band: keep the joint moves from which both can be clear in time
+            cleared = [a for a in kept if self.clearable(*self.after(p1, p2, a), depth + 1)]
+            kept = cleared or kept
         return kept or [joint_index(HOVER, HOVER)]
+
+    @staticmethod
+    def after(p1: Position, p2: Position, a: int) -> tuple[Position, Position]:
+        m1, m2 = split_joint(a)
+        return move(p1, m1), move(p2, m2)
+
+    def clear(self, p: Position) -> bool:
+        """Whether ``p`` is out of every keep-out's band (the state the drop minute needs)."""
+        return min(distance_to_aoa_m(p, a, self.scenario) for a in self.keepouts) >= self.band_m
+
+    def clearable(self, p1: Position, p2: Position, depth: int = 0) -> bool:
+        """Whether the drones at ``p1``, ``p2`` before the move at ``depth`` can both be out of
+        the band at ``until_depth`` (the drop minute) by moves these rules allow, apart."""
+        if depth >= self.until_depth:
+            return self.clear(p1) and self.clear(p2)
+        if self.clear(p1) and self.clear(p2):
+            return True  # their allowed moves keep them out of the band
+        key = ("joint", p1, p2, depth)
+        if key not in self._memo:
+            self._memo[key] = any(
+                self.clearable(*self.after(p1, p2, a), depth + 1)
+                for a in self.joint_actions(p1, p2, depth)
+            )
+        return self._memo[key]
 
     def moves(self, p: Position, drone: int, depth: int) -> set[int]:
         """The single moves drone ``drone`` at ``p`` may make at ``depth``."""
@@ -94,7 +133,7 @@ class MoveRules:
             return set(range(N_MOVES))
         sc = self.scenario
         everything = set(valid_moves(p, sc.airspace))
-        if min(distance_to_aoa_m(p, a, sc) for a in self.keepouts) >= self.band_m:
+        if self.clear(p):
             return {m for m in everything if self.path_clearance(p, move(p, m)) >= self.band_m}
         out = {m for m in everything if move(p, m)[:2] != p[:2] and self.leaves(p, move(p, m))}
         return out or {m for m in everything if move(p, m)[:2] == p[:2]}

@@ -23,6 +23,12 @@ decision and drawn per iteration; earlier drops of the searched path are stamped
 sample (their cells put out and their fuel cut) rather than re-propagated, an
 approximation that keeps every step to one window. A second helicopter's drop is planned
 by a second search in which the first drop is dropped at the same minute.
+
+``plan(view, n_drops, feasible=...)`` restricts the root of each search to the drops
+``feasible`` admits (given with the drops already chosen, so a pair is judged together); the
+hierarchical planner admits only the drops whose keep-outs the drones can clear in time. A
+helicopter with no admitted drop holds (``suppression_held`` counts them). Without
+``feasible``, or when it admits every candidate, the search is unchanged.
 """
 
 from __future__ import annotations
@@ -115,6 +121,7 @@ class SuppressionModel:
         config: SuppressionConfig,
         rng: np.random.Generator,
         companions: tuple[Drop, ...] = (),
+        admit: Callable[[Drop], bool] | None = None,
     ) -> None:
         self.scenario = scenario
         self.config = config
@@ -138,6 +145,9 @@ class SuppressionModel:
             burning = belief.burning if d == 0 else self.futures[d].burning.mean(0) > 0.5
             cells = admitted_cells(burning, scenario, config.asr, rng)
             self._actions.append(action_ids(cells, scenario))
+        if admit is not None:  # only the root drop is advised now
+            root = self._actions[0]
+            self._actions[0] = root[[admit(decode(int(a), scenario)) for a in root]]
         self._q_crops: dict[Bounds, np.ndarray] = {}
         self._cell_cache: dict[tuple[Drop, Bounds], tuple[np.ndarray, np.ndarray]] = {}
         self._crops: dict[tuple[int, int, Bounds], FireState] = {}
@@ -328,7 +338,12 @@ class SuppressionPlanner:
         self.rng = rng
         self.clock = clock
 
-    def plan(self, view: View, n_drops: int) -> tuple[tuple[Drop, ...], dict[str, Any]]:
+    def plan(
+        self,
+        view: View,
+        n_drops: int,
+        feasible: Callable[[tuple[Drop, ...]], bool] | None = None,
+    ) -> tuple[tuple[Drop, ...], dict[str, Any]]:
         start = self.clock()
         belief = view.belief.as_fire_state()
         if not belief.burning.any() or n_drops < 1:
@@ -337,14 +352,19 @@ class SuppressionPlanner:
         drops: tuple[Drop, ...] = ()
         iterations, q = 0, math.nan
         for _ in range(n_drops):
+            admit = None if feasible is None else _admit(feasible, drops)
             model = SuppressionModel(self.scenario, view.model, belief, view.t, lead,
-                                     self.config, self.rng, companions=drops)
+                                     self.config, self.rng, companions=drops, admit=admit)
+            if model.n_actions == 0:
+                break  # no drop this helicopter may make: it holds, and so do the rest
             search = MCTS(model, self._budget(start), self.rng, clock=self.clock)
             action, info = search.search(model.root())
             drops = (*drops, decode(action, self.scenario))
             iterations += info.iterations
             q = info.best_q
+        held = {} if feasible is None else {"suppression_held": n_drops - len(drops)}
         return drops, {
+            **held,
             "suppression_action": drops_label(drops, self.scenario),
             "suppression_iterations": iterations,
             "suppression_depth": self.config.mcts.depth,
@@ -359,3 +379,9 @@ class SuppressionPlanner:
             return cfg
         left = max(cfg.time_limit_s - (self.clock() - start), 1e-3)
         return MCTSConfig(cfg.iterations, left, cfg.depth, cfg.discount, cfg.exploration)
+
+
+def _admit(
+    feasible: Callable[[tuple[Drop, ...]], bool], chosen: tuple[Drop, ...]
+) -> Callable[[Drop], bool]:
+    return lambda drop: feasible((*chosen, drop))

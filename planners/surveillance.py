@@ -195,7 +195,7 @@ class SurveillanceModel:
             return np.zeros(0, dtype=np.int64)
         key = state.drones
         if self.rules is not None and self.rules.binds(state.depth):
-            key = ("rules", key, self.rules.fenced(state.depth), self.rules.key)
+            key = ("rules", key, self.rules.key(state.depth))
             acts = self._cache.get(key)
             if acts is None:
                 acts = np.array(self.rules.joint_actions(*state.drones, state.depth), np.int64)
