@@ -6,7 +6,7 @@ import numpy as np
 
 from planners.firefighting import FirefightingPlanner, head_drop, line_kind, wet_line
 from sim.belief import Belief
-from sim.drops import drop_cells
+from sim.drops import Drop, drop_cells
 from sim.episode import View
 
 
@@ -84,3 +84,20 @@ def test_second_helicopter_takes_the_next_furthest_uncovered_cell(case1):
     assert len(drops) == 2
     assert {drops[0].col, drops[1].col} == {69, 30}
     assert info["suppression_action"].count("@") == 2
+
+
+def test_a_drop_whose_keepout_cannot_be_cleared_is_held_and_the_wet_line_waits(case1):
+    planner = FirefightingPlanner(case1)
+    planner.queue = [Drop(10, 10, 1), Drop(12, 10, 1)]
+    burning = fire_at(case1, (49, 51), (30, 70))
+    refused = []
+
+    def feasible(drops):
+        refused.append(drops)
+        return drops[-1] != Drop(12, 10, 1)
+
+    drops, _ = planner.plan(view_of(case1, burning), 2, feasible)
+    assert drops == (Drop(10, 10, 1),)  # the second helicopter holds
+    assert planner.queue == [Drop(12, 10, 1)]  # still the next wet-line drop
+    assert refused[-1] == (Drop(10, 10, 1), Drop(12, 10, 1))  # judged with the first
+    assert planner.plan(view_of(case1, burning), 1, lambda drops: False)[0] == ()

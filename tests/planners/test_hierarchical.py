@@ -7,6 +7,7 @@ import pytest
 
 from planners import make_controller
 from planners.hierarchical import HierarchicalPlanner
+from planners.surveillance import SurveillanceConfig, SurveillancePlanner
 from sim.drops import Drop, axis_of_advance
 from sim.episode import run_episode
 
@@ -26,12 +27,15 @@ class FakeSurveillance:
         self.log.rules[t] = rules
         return 48, {"surveillance_action": "hover,hover"}  # hover, hover
 
+    def rules_for(self, t, keepouts, keepout_t, held):
+        return None  # no hard rule: every drop may be advised
+
 
 class FakeSuppression:
     def __init__(self, log):
         self.log = log
 
-    def plan(self, view, n_drops):
+    def plan(self, view, n_drops, feasible=None):
         self.log.calls.append(("suppress", view.t, n_drops))
         return tuple(Drop(50, 50 + i, 1) for i in range(n_drops)), {"suppression_action": "x"}
 
@@ -122,3 +126,39 @@ def test_factory_runs_are_repeatable_with_no_time_limit(case1):
 def test_factory_rejects_unknown_policies(case1):
     with pytest.raises(ValueError, match="suppression"):
         make_controller(case1, 0, suppression="water-cannon")
+
+
+class RuledSurveillance(FakeSurveillance):
+    """Hovers, with the real surveillance planner's hard rules."""
+
+    def __init__(self, log, scenario):
+        super().__init__(log)
+        self.real = SurveillancePlanner(scenario, SurveillanceConfig(), np.random.default_rng(0))
+
+    def rules_for(self, t, keepouts, keepout_t, held):
+        return self.real.rules_for(t, keepouts, keepout_t, held)
+
+
+class FirstFeasible:
+    """Advises the first of its candidates that the drones can clear."""
+
+    def __init__(self, candidates):
+        self.candidates = candidates
+        self.asked = []
+
+    def plan(self, view, n_drops, feasible=None):
+        self.asked.append({d: feasible((d,)) for d in self.candidates})
+        return tuple(d for d in self.candidates if feasible((d,)))[:n_drops], {}
+
+
+def test_only_drops_whose_keepouts_the_drones_can_clear_in_time_are_advised(case1):
+    assert case1.airspace.drone_start == ((0, 0, 3), (0, 9, 3))
+    near = Drop(4, 4, case1.suppression.drop_index("line_ne"))  # 1.4 m from drone 1's cell
+    far = Drop(50, 50, case1.suppression.drop_index("line_ns"))  # 90 m from both
+    suppression = FirstFeasible([near, far])
+    ctl = HierarchicalPlanner(RuledSurveillance(Log(), case1), suppression)
+    result = run_episode(case1, 0, ctl, minutes=16)
+    # in a corner, two moves south or east take drone 1 at most 29.7 m from a 45 deg axis
+    assert suppression.asked[0] == {near: False, far: True}
+    assert [r["drops"] for r in result.timeline if r["drops"]] == [far.label(case1)]
+

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -148,28 +150,71 @@ class Watch(InProcessFleet):
             self.checked += 1
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_in_process_runs_at_rapid_spread_keep_out_of_every_keepout_they_can(seed):
-    """No drone is moved into or across an advised keep-out; an incursion remains only
-    where the advisory finds a drone so close to a diagonal axis that two moves of 20 m
-    cannot take it D_m away (two cardinal moves gain at most 2 x 20 / sqrt 2 = 28.3 m)."""
-    sc = load_case(2, "rapid")
-    ctl = make_controller(sc, seed, iterations=30, time_limit_s=0)
-    fleet = Watch(sc)
-    records = []
-    result = run_episode(sc, seed, ctl, minutes=60, fleet=fleet, on_minute=records.append)
-    assert fleet.checked > 20
-    lead = sc.timeline.advisory_lead_min
-    unavoidable = 0
+DIAGONAL = ((99.5, 9.5), (9.5, 99.5))  # a 45 deg axis through airspace cell (5, 5)'s centre
+EAST_WEST = ((54.5, -0.5), (54.5, 99.5))  # along airspace row 5's centres
+
+
+def test_a_drone_on_a_diagonal_axis_cannot_clear_it_in_two_moves_but_on_an_east_west_one_can(
+    scenario,
+):
+    far = (0, 0, 3)
+    assert not rules(scenario, [DIAGONAL]).clearable((5, 5, 3), far)  # 2 x 20 / sqrt 2 < 35 m
+    assert rules(scenario, [DIAGONAL], until=3).clearable((5, 5, 3), far)  # 42.4 m in three
+    assert rules(scenario, [EAST_WEST]).clearable((5, 5, 3), far)  # 40 m north or south
+    assert rules(scenario, [EAST_WEST]).clearable((0, 0, 3), (9, 9, 3))  # both clear already
+    assert not rules(scenario, [EAST_WEST], held=(True, False)).clearable((5, 5, 3), far)
+
+
+@settings(max_examples=60, deadline=None)
+@given(p1=cells, p2=cells, a=points, b=points, until=st.integers(1, 3), data=st.data())
+def test_from_a_clearable_state_every_allowed_path_ends_clear_of_the_band(
+    scenario, p1, p2, a, b, until, data
+):
+    if p1 == p2:
+        return
+    r = rules(scenario, [(a, b)], until=until)
+    if not r.clearable(p1, p2):
+        return
+    for depth in range(until):
+        acts = r.joint_actions(p1, p2, depth)
+        p1, p2 = r.after(p1, p2, data.draw(st.sampled_from(acts)))
+        assert p1 != p2
+    assert r.clear(p1) and r.clear(p2)
+
+
+class AtOnce:
+    """An early dispatch called at the first decision."""
+
+    def decide(self, view):
+        return True, {}
+
+
+def drops_and_drones(records, lead):
+    """(advised drones, drop) for every drop: where the drones were when it was advised."""
     by_t = {r.t: r for r in records}
-    for r in records:
-        for drop in r.drops:
+    return [(by_t[r.t - lead].drones, d) for r in records for d in r.drops]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("early", [False, True])
+def test_in_process_runs_at_rapid_spread_have_no_incursion(early):
+    """Over Cases 1-3 and seeds, with one helicopter and after an early dispatch (two drops a
+    minute): no drone is in a keep-out when its drop falls, though advisories find drones in
+    the band that they must clear."""
+    drops, tested = 0, 0
+    for case, seed in itertools.product((1, 2, 3), (0, 1)):
+        sc = load_case(case, "rapid")
+        ctl = make_controller(sc, seed, iterations=5, time_limit_s=0)
+        if early:  # the second helicopter on station from minute 15: two drops each time
+            ctl.dispatch = AtOnce()
+        records = []
+        fleet = Watch(sc)
+        result = run_episode(sc, seed, ctl, minutes=26, fleet=fleet, on_minute=records.append)
+        assert result.summary["keepout_incursions"] == 0, (case, seed)
+        drops += result.summary["drops"]
+        for drones, drop in drops_and_drones(records, sc.timeline.advisory_lead_min):
             aoa = axis_of_advance(drop, sc)
-            advised = by_t[r.t - lead].drones
-            (dr, dc) = np.subtract(aoa[1], aoa[0])
-            gain = 20 * max(abs(dr), abs(dc)) / float(np.hypot(dr, dc))  # per cardinal move
-            for p in advised:
-                if distance_to_aoa_m(p, aoa, sc) + lead * gain < sc.airspace.keepout_m:
-                    unavoidable += 1
-    assert result.summary["keepout_incursions"] <= unavoidable
+            tested += any(distance_to_aoa_m(p, aoa, sc) < BAND for p in drones)
+    print(f"{drops} drops, {tested} advised with a drone in the band")
+    assert drops >= (30 if early else 15)
+    assert tested >= 3  # the rule was put to work: drones had to clear an advised band

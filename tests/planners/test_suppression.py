@@ -138,3 +138,44 @@ def test_planner_aims_at_the_fire_and_is_repeatable_without_a_time_limit(case1):
     assert info["suppression_iterations"] == 400
     assert info["suppression_action"].count("@") == 2
     assert ASRConfig().quantile == 90.0
+
+
+def suppression_view(scenario):
+    world = World.create(scenario, 0)
+    truth = world.model.propagate(world.ignition(), 0, 30, np.random.default_rng(0))
+    from sim.belief import Belief
+
+    belief = Belief(truth.burning, truth.fuel, np.zeros(scenario.shape))
+    return View(t=29, scenario=scenario, belief=belief, drones=None,
+                model=world.model.frozen(29), helicopters=1, next_drop_t=30, ring_history=(),
+                pending_drops=())
+
+
+def test_admitting_every_drop_changes_nothing_and_the_root_keeps_only_admitted_drops(case1):
+    view = suppression_view(case1)
+    cfg = SuppressionConfig(mcts=MCTSConfig(iterations=60, depth=2, time_limit_s=None))
+    free = SuppressionPlanner(case1, cfg, np.random.default_rng(4)).plan(view, 2)
+    judged = []
+
+    def anything(drops):
+        judged.append(drops)
+        return True
+
+    admitted = SuppressionPlanner(case1, cfg, np.random.default_rng(4)).plan(view, 2, anything)
+    assert admitted[0] == free[0]
+    assert admitted[1]["suppression_held"] == 0
+    assert {len(d) for d in judged} == {1, 2}  # the second drop is judged with the first
+    first = free[0][0]
+    others = SuppressionPlanner(case1, cfg, np.random.default_rng(4)).plan(
+        view, 1, lambda drops: drops[-1].kind != first.kind)
+    assert others[0] and others[0][0].kind != first.kind
+
+
+def test_a_helicopter_with_no_admitted_drop_holds(case1):
+    view = suppression_view(case1)
+    cfg = SuppressionConfig(mcts=MCTSConfig(iterations=30, depth=2, time_limit_s=None))
+    planner = SuppressionPlanner(case1, cfg, np.random.default_rng(4))
+    drops, info = planner.plan(view, 2, lambda drops: len(drops) < 2)
+    assert len(drops) == 1 and info["suppression_held"] == 1
+    drops, info = planner.plan(view, 2, lambda drops: False)
+    assert drops == () and info["suppression_held"] == 2 and info["suppression_iterations"] == 0
