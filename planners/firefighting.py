@@ -15,11 +15,11 @@ cleared in time) is held, with those after it; a held wet-line drop stays first 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from planners.keepout import Feasible
 from sim.drops import Drop, drop_cells
 from sim.episode import View
 from sim.scenario import ResourceArea, Scenario
@@ -101,7 +101,7 @@ class FirefightingPlanner:
         self,
         view: View,
         n_drops: int,
-        feasible: Callable[[tuple[Drop, ...]], bool] | None = None,
+        feasible: Feasible | None = None,
     ) -> tuple[tuple[Drop, ...], dict[str, Any]]:
         sc = self.scenario
         burning = view.belief.burning.copy()

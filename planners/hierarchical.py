@@ -27,10 +27,10 @@ keepout_t, held) -> MoveRules | None``, a suppression planner ``plan(view, n_dro
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any, Protocol
 
-from planners.keepout import MoveRules
+from planners.keepout import Feasible, MoveRules
 from sim.airspace import Position
 from sim.belief import Belief
 from sim.drops import AOA, Drop, axis_of_advance
@@ -58,9 +58,6 @@ class SurveillancePlanning(Protocol):
     def rules_for(
         self, t: int, keepouts: Sequence[AOA], keepout_t: int | None, held: tuple[bool, bool]
     ) -> MoveRules | None: ...
-
-
-Feasible = Callable[[tuple[Drop, ...]], bool]
 
 
 class SuppressionPlanning(Protocol):

@@ -29,6 +29,7 @@ keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airs
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,15 +48,17 @@ from sim.airspace import (
     valid_joint_actions,
     valid_moves,
 )
-from sim.drops import AOA
+from sim.drops import AOA, Drop
 from sim.scenario import Scenario
 
-__all__ = ["ESCAPE_SLOPE", "HOVER", "MoveRules"]
+__all__ = ["ESCAPE_SLOPE", "HOVER", "Feasible", "MoveRules"]
 
 HOVER = MOVES.index("hover")
 #: metres farther from the axis per metre flown that a drone leaving a keep-out must make
 ESCAPE_SLOPE = math.sin(math.radians(15.0))
 _ESCAPE_SAMPLES = 20
+#: which drops may be advised, given with the drops already chosen for the same minute
+Feasible = Callable[[tuple[Drop, ...]], bool]
 
 
 @dataclass(frozen=True)

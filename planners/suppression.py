@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from planners.asr import ASRConfig, action_ids, admitted_cells, decode
+from planners.keepout import Feasible
 from planners.mcts import MCTS, MCTSConfig
 from sim import fire
 from sim.drops import Drop, drop_cells
@@ -342,7 +343,7 @@ class SuppressionPlanner:
         self,
         view: View,
         n_drops: int,
-        feasible: Callable[[tuple[Drop, ...]], bool] | None = None,
+        feasible: Feasible | None = None,
     ) -> tuple[tuple[Drop, ...], dict[str, Any]]:
         start = self.clock()
         belief = view.belief.as_fire_state()
@@ -382,6 +383,6 @@ class SuppressionPlanner:
 
 
 def _admit(
-    feasible: Callable[[tuple[Drop, ...]], bool], chosen: tuple[Drop, ...]
+    feasible: Feasible, chosen: tuple[Drop, ...]
 ) -> Callable[[Drop], bool]:
     return lambda drop: feasible((*chosen, drop))
