@@ -211,6 +211,9 @@ def test_in_process_runs_at_rapid_spread_have_no_incursion(early):
         fleet = Watch(sc)
         result = run_episode(sc, seed, ctl, minutes=26, fleet=fleet, on_minute=records.append)
         assert result.summary["keepout_incursions"] == 0, (case, seed)
+        for r in records:  # and out of the band the planner keeps them out of, which is wider
+            flown = r.aoa[: len(r.drops)]
+            assert all(distance_to_aoa_m(p, a, sc) >= BAND for a in flown for p in r.drones)
         drops += result.summary["drops"]
         for drones, drop in drops_and_drones(records, sc.timeline.advisory_lead_min):
             aoa = axis_of_advance(drop, sc)
