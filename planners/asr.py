@@ -22,20 +22,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners import constants
 from sim.drops import Drop
 from sim.scenario import Scenario
 
 __all__ = ["ASRConfig", "action_ids", "admitted_cells", "decode"]
 
+_PAPER = constants.PAPER["asr"]
+
 
 @dataclass(frozen=True)
 class ASRConfig:
-    """ASR method (paper: 2), quantile Q (paper: 90), widening, arc width (paper: 60 deg)."""
+    """ASR method (paper: 2), quantile Q (paper: 90), widening, arc width (paper: 60 deg);
+    defaults from sim/data/planners.toml ``[asr]``."""
 
-    method: int = 2
-    quantile: float = 90.0
-    widening: float = 1.0
-    arc_deg: float = 60.0
+    method: int = _PAPER["method"]
+    quantile: float = _PAPER["quantile"]
+    widening: float = _PAPER["widening"]
+    arc_deg: float = _PAPER["arc_deg"]
 
     def __post_init__(self) -> None:
         if self.method not in (1, 2, 3):

@@ -13,6 +13,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 
+from planners import constants
 from planners.asr import ASRConfig
 from planners.dispatch import DispatchConfig, EarlyDispatch
 from planners.firefighting import FirefightingPlanner
@@ -21,9 +22,16 @@ from planners.mcts import MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionPlanner
 from planners.surveillance import SurveillanceConfig, SurveillancePlanner
 from sim.rng import generator
-from sim.scenario import Scenario
+from sim.scenario import Scenario, ScenarioError
 
-__all__ = ["SUPPRESSION", "SURVEILLANCE", "make_controller"]
+__all__ = [
+    "SUPPRESSION",
+    "SURVEILLANCE",
+    "check_planner_constants",
+    "make_controller",
+    "suppression_config",
+    "surveillance_config",
+]
 
 SURVEILLANCE = ("uncertainty", "myopic", "none")
 SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
@@ -36,6 +44,37 @@ def _budget(cfg: MCTSConfig, iterations: int | None, time_limit_s: float | None)
     if time_limit_s is not None:
         changes["time_limit_s"] = time_limit_s if time_limit_s > 0 else None
     return dataclasses.replace(cfg, **changes)
+
+
+def surveillance_config(scenario: Scenario, reward: str) -> SurveillanceConfig:
+    """The surveillance planner's config from the scenario's ``[planner.surveillance]``."""
+    values = constants.section(scenario, "surveillance")
+    rest = {k: v for k, v in values.items() if k not in constants.MCTS_KEYS}
+    return SurveillanceConfig(reward=reward, mcts=constants.mcts(values), **rest)
+
+
+def suppression_config(scenario: Scenario, method: str) -> SuppressionConfig:
+    """The suppression planner's config from ``[planner.suppression]`` and ``[planner.asr]``;
+    immediate suppression searches over ASR 1 (every burning cell)."""
+    values = constants.section(scenario, "suppression")
+    rest = {k: v for k, v in values.items() if k not in constants.MCTS_KEYS}
+    asr = ASRConfig(**constants.section(scenario, "asr"))
+    if method == "immediate":
+        asr = dataclasses.replace(asr, method=1)
+    return SuppressionConfig(reward=method, mcts=constants.mcts(values), asr=asr, **rest)
+
+
+def check_planner_constants(scenario: Scenario) -> None:
+    """Raise :class:`sim.scenario.ScenarioError` if the ``[planner]`` table is unusable."""
+    try:
+        surveillance_config(scenario, "uncertainty")
+        suppression_config(scenario, "ldm")
+        DispatchConfig(**constants.section(scenario, "dispatch"))
+    except ScenarioError:
+        raise
+    except ValueError as exc:  # a config's own cross-check (e.g. tau3 > tau2)
+        by_set = any(k.startswith("planner.") for k, _ in scenario.overrides)
+        raise ScenarioError("--set" if by_set else scenario.source, "planner", str(exc)) from None
 
 
 def make_controller(
@@ -66,18 +105,18 @@ def make_controller(
     key = scenario.key
     surv = None
     if surveillance != "none":
-        base = SurveillanceConfig(reward=surveillance)
-        cfg = dataclasses.replace(base, mcts=_budget(base.mcts, iterations, time_limit_s))
+        cfg = surveillance_config(scenario, surveillance)
+        cfg = dataclasses.replace(cfg, mcts=_budget(cfg.mcts, iterations, time_limit_s))
         surv = SurveillancePlanner(scenario, cfg, generator(key, seed, "surveillance"), clock)
     supp: SuppressionPlanning | None = None
     if suppression == "firefighting":
         supp = FirefightingPlanner(scenario)
     elif suppression != "none":
-        asr = ASRConfig(method=1) if suppression == "immediate" else ASRConfig()
-        base_s = SuppressionConfig(reward=suppression, asr=asr)
-        cfg_s = dataclasses.replace(base_s, mcts=_budget(base_s.mcts, iterations, time_limit_s))
+        cfg_s = suppression_config(scenario, suppression)
+        cfg_s = dataclasses.replace(cfg_s, mcts=_budget(cfg_s.mcts, iterations, time_limit_s))
         supp = SuppressionPlanner(scenario, cfg_s, generator(key, seed, "suppression"), clock)
     dispatch = None
     if early_dispatch:
-        dispatch = EarlyDispatch(DispatchConfig(), generator(key, seed, "dispatch"))
+        cfg_d = DispatchConfig(**constants.section(scenario, "dispatch"))
+        dispatch = EarlyDispatch(cfg_d, generator(key, seed, "dispatch"))
     return HierarchicalPlanner(surv, supp, dispatch)

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from planners import constants
 from planners.asr import ASRConfig, action_ids, admitted_cells, decode
 from planners.mcts import MCTS, MCTSConfig
 from sim import fire
@@ -57,14 +58,17 @@ REWARDS = ("ldm", "gdm", "immediate")
 Bounds = tuple[int, int, int, int]
 
 
+_PAPER = constants.PAPER["suppression"]
+
+
 def _paper_mcts() -> MCTSConfig:
-    return MCTSConfig(iterations=1000, time_limit_s=120.0, depth=2, discount=0.95,
-                      exploration=100.0)
+    return constants.mcts(_PAPER)
 
 
 @dataclass(frozen=True)
 class SuppressionConfig:
-    """Suppression planner settings; defaults from the paper's Table 2.
+    """Suppression planner settings; defaults from sim/data/planners.toml ``[suppression]``
+    (:mod:`planners.constants`), the paper's Table 2.
 
     ``rollout_depth`` is RO (paper: 10); ``window_scale`` sets L's half-width to the drop's
     reach plus window_scale * RO cells (1: as far as a drop's effect can reach in RO
@@ -76,10 +80,10 @@ class SuppressionConfig:
     reward: str = "ldm"
     mcts: MCTSConfig = field(default_factory=_paper_mcts)
     asr: ASRConfig = field(default_factory=ASRConfig)
-    rollout_depth: int = 10
-    window_scale: float = 1.0
-    futures: int = 8
-    reference_samples: int = 4
+    rollout_depth: int = _PAPER["rollout_depth"]
+    window_scale: float = _PAPER["window_scale"]
+    futures: int = _PAPER["futures"]
+    reference_samples: int = _PAPER["reference_samples"]
 
     def __post_init__(self) -> None:
         if self.reward not in REWARDS:

@@ -47,6 +47,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from planners import constants
 from planners.mcts import MCTS, MCTSConfig
 from sim.airspace import (
     MOVES,
@@ -76,11 +77,13 @@ __all__ = [
 ]
 
 REWARDS = ("uncertainty", "myopic")
+_PAPER = constants.PAPER["surveillance"]
 
 
 @dataclass(frozen=True)
 class SurveillanceConfig:
-    """Surveillance planner settings; the MCTS defaults are the paper's Table 1.
+    """Surveillance planner settings; defaults from sim/data/planners.toml
+    ``[surveillance]`` (:mod:`planners.constants`), the MCTS ones the paper's Table 1.
 
     tau1 weighs R_o (expected uncertainty observed, ~10-200 per step near a growing fire);
     tau2 = P_u and tau3 = P_m are flat penalties of the scale of a good step's R_o, P_m
@@ -90,17 +93,13 @@ class SurveillanceConfig:
     """
 
     reward: str = "uncertainty"
-    mcts: MCTSConfig = field(
-        default_factory=lambda: MCTSConfig(
-            iterations=1000, time_limit_s=30.0, depth=3, discount=0.95, exploration=100.0
-        )
-    )
-    tau1: float = 1.0
-    tau2: float = 50.0
-    tau3: float = 200.0
-    tau4: float = 0.05
-    belief_samples: int = 16
-    min_visits: int = 2
+    mcts: MCTSConfig = field(default_factory=lambda: constants.mcts(_PAPER))
+    tau1: float = _PAPER["tau1"]
+    tau2: float = _PAPER["tau2"]
+    tau3: float = _PAPER["tau3"]
+    tau4: float = _PAPER["tau4"]
+    belief_samples: int = _PAPER["belief_samples"]
+    min_visits: int = _PAPER["min_visits"]
 
     def __post_init__(self) -> None:
         if self.reward not in REWARDS:

@@ -190,4 +190,5 @@ def uncertainty(u: Fields) -> UncertaintySpec:
     return UncertaintySpec(
         rate_per_min=u.number("rate_per_min", lo=0.0, hi=1.0),
         length_m=u.number("length_m", lo=0.0, lo_open=True),
+        cap=u.number("cap", lo=0.0, hi=1.0, lo_open=True),
     )

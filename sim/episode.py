@@ -125,6 +125,7 @@ class _Run:
     drones: tuple[Position, Position] | None = None
     prev_drones: tuple[Position, Position] | None = None
     pending: tuple[Drop, ...] = ()
+    stepped_drops: tuple[Drop, ...] = ()  # applied in the last world step: the belief takes them
     dispatch_t: int | None = None
     drops_done: int = 0
     incursions: int = 0
@@ -157,15 +158,16 @@ class _Run:
 
     def observe(self, t: int) -> None:
         sc = self.scenario
+        drops, self.stepped_drops = self.stepped_drops, ()
         if self.perfect_information:
-            self.belief = perfect_belief(self.truth, self.belief)
+            self.belief = perfect_belief(self.truth, self.belief, sc, drops, t > 0)
             return
         mask = np.zeros(sc.shape, dtype=bool)
         if self.drones is not None:
             before = self.prev_drones or self.drones
             for a, b in zip(before, self.drones, strict=True):
                 mask |= observe(sample_points(a, b, sc), sc, self.obs_rng)
-        self.belief = update_belief(self.belief, self.truth, mask, sc)
+        self.belief = update_belief(self.belief, self.truth, mask, sc, drops, t > 0)
 
     def view(self, t: int) -> View:
         return View(
@@ -211,6 +213,7 @@ class _Run:
         self.move_drones(decision)
         suppression = suppression_for(applied, sc) if applied else None
         self.drops_done += len(applied)
+        self.stepped_drops = applied
         self.truth = self.world.model.step(self.truth, t, self.fire_rng, suppression)
         if tl.is_drop_minute(t):
             self.ring_samples.append(
@@ -298,7 +301,9 @@ def _summary(run: _Run, t_end: int, started: float) -> dict[str, Any]:
     truth = run.truth
     burning = int(np.count_nonzero(truth.burning))
     edge = metrics.reached_edge(truth.burning)
-    status = metrics.final_status(burning, edge, run.ring_samples, sc.spread.containment_window)
+    status = metrics.final_status(
+        burning, edge, run.ring_samples, sc.spread.containment_window, sc.plateau_tolerance
+    )
     accs = np.array(run.accuracies[sc.timeline.drones_on_station_min :] or [(1.0, 1.0)])
     return {
         "scenario": sc.key,

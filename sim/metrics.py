@@ -8,8 +8,9 @@
   of fire around the burned core.
 - Status at the end: ``suppressed`` when nothing burns; ``escaped`` when the fire reached
   the grid edge, or when it has not plateaued; ``contained`` when the ring radius at the end
-  lies within 10 % of the mean of the previous ``window`` ring samples (one per drop cycle):
-  the paper's plateau rule (window 4 for moderate, 3 for rapid and ultrarapid spread).
+  lies within ``status.plateau_tolerance`` (10 %) of the mean of the previous ``window``
+  ring samples (one per drop cycle): the paper's plateau rule (window 4 for moderate, 3
+  for rapid and ultrarapid spread).
 """
 
 from __future__ import annotations
@@ -45,13 +46,19 @@ def reached_edge(burning: np.ndarray) -> bool:
 
 
 def final_status(
-    burning_cells: int, escaped_edge: bool, ring_samples: Sequence[float], window: int
+    burning_cells: int,
+    escaped_edge: bool,
+    ring_samples: Sequence[float],
+    window: int,
+    tolerance: float,
 ) -> str:
-    """The end status from the last ring sample and the ``window`` samples before it."""
+    """The end status from the last ring sample and the ``window`` samples before it:
+    contained when the last is within ``tolerance`` (the scenario's
+    ``status.plateau_tolerance``, the paper's 10 %) of their mean."""
     if burning_cells == 0:
         return "suppressed"
     if escaped_edge or len(ring_samples) < window + 1:
         return "escaped"
     last = ring_samples[-1]
     mean = float(np.mean(ring_samples[-window - 1 : -1]))
-    return "contained" if abs(last - mean) <= 0.1 * mean else "escaped"
+    return "contained" if abs(last - mean) <= tolerance * mean else "escaped"

@@ -10,12 +10,15 @@ from ``.npy`` files next to the scenario.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Sequence
 from importlib import resources as importlib_resources
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from sim import _sections as sections
 from sim._fields import Fields, ScenarioError
+from sim._overrides import Override, apply_overrides, attribute, parse_override
 from sim.spec import (
     AirspaceSpec,
     DropType,
@@ -40,6 +43,7 @@ __all__ = [
     "DropType",
     "FireParams",
     "FuelType",
+    "Override",
     "ResourceArea",
     "Scenario",
     "ScenarioError",
@@ -52,15 +56,25 @@ __all__ = [
     "WindSpec",
     "load_case",
     "load_scenario",
+    "parse_override",
+    "planner_defaults",
 ]
 
 SPREADS = ("slow", "moderate", "rapid", "ultrarapid")
 CASES = (1, 2, 3, 4)
 
 
+def _data(name: str) -> dict[str, Any]:
+    return tomllib.loads(importlib_resources.files("sim").joinpath(f"data/{name}").read_text())
+
+
+def planner_defaults() -> dict[str, Any]:
+    """The planners' constants (sim/data/planners.toml), every scenario's ``[planner]``."""
+    return _data("planners.toml")
+
+
 def _defaults() -> dict[str, Any]:
-    text = importlib_resources.files("sim").joinpath("data/defaults.toml").read_text()
-    return tomllib.loads(text)
+    return {**_data("defaults.toml"), "planner": planner_defaults()}
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -73,17 +87,25 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def load_case(case: int, spread: str | None = None) -> Scenario:
+def load_case(
+    case: int, spread: str | None = None, overrides: Sequence[Override] = ()
+) -> Scenario:
     """One of the paper's cases 1-4 (case 4: the 2007 Makaha Valley fire)."""
     if case not in CASES:
         raise ScenarioError("--case", "case", f"must be one of 1, 2, 3, 4, got {case!r}")
     path = importlib_resources.files("sim").joinpath(f"data/scenarios/case{case}.toml")
     with importlib_resources.as_file(path) as real:
-        return load_scenario(real, spread=spread, key=f"case{case}")
+        return load_scenario(real, spread=spread, key=f"case{case}", overrides=overrides)
 
 
-def load_scenario(path: str | Path, spread: str | None = None, key: str | None = None) -> Scenario:
-    """Load and validate a scenario file; ``spread`` overrides its ``fire.spread``."""
+def load_scenario(
+    path: str | Path,
+    spread: str | None = None,
+    key: str | None = None,
+    overrides: Sequence[Override] = (),
+) -> Scenario:
+    """Load and validate a scenario file; ``spread`` overrides its ``fire.spread``, and
+    ``overrides`` (:func:`parse_override`) any field by its dotted path."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -93,13 +115,33 @@ def load_scenario(path: str | Path, spread: str | None = None, key: str | None =
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "<file>", f"is not valid TOML: {exc}") from exc
-    return scenario_from_dict(data, source=path, spread=spread, key=key or path.stem)
+    return scenario_from_dict(
+        data, source=path, spread=spread, key=key or path.stem, overrides=overrides
+    )
 
 
 def scenario_from_dict(
-    data: dict[str, Any], source: str | Path, spread: str | None = None, key: str | None = None
+    data: dict[str, Any],
+    source: str | Path,
+    spread: str | None = None,
+    key: str | None = None,
+    overrides: Sequence[Override] = (),
 ) -> Scenario:
-    merged = _merge(_defaults(), data)
+    """Merge ``data`` over the defaults, apply ``overrides``, validate, build the Scenario."""
+    merged = apply_overrides(_merge(_defaults(), data), overrides)
+    try:
+        return _build(merged, source, spread, key, tuple(overrides))
+    except ScenarioError as exc:
+        raise attribute(exc, overrides) from None
+
+
+def _build(
+    merged: dict[str, Any],
+    source: str | Path,
+    spread: str | None,
+    key: str | None,
+    overrides: tuple[Override, ...],
+) -> Scenario:
     top = Fields(merged, source)
     meta = top.sub("scenario", {})
     grid = top.sub("grid")
@@ -163,5 +205,17 @@ def scenario_from_dict(
         airspace=sections.airspace(top.sub("airspace")),
         sensor=sections.sensor(top.sub("sensor")),
         uncertainty=sections.uncertainty(top.sub("uncertainty")),
+        plateau_tolerance=top.sub("status").number("plateau_tolerance", lo=0.0, hi=1.0),
+        planner=_frozen(top.sub("planner").table),
+        overrides=overrides,
         raw=merged,
     )
+
+
+def _frozen(table: Any) -> Any:
+    """A read-only copy of a TOML table (nested tables too; lists become tuples)."""
+    if isinstance(table, dict):
+        return MappingProxyType({k: _frozen(v) for k, v in table.items()})
+    if isinstance(table, list):
+        return tuple(_frozen(v) for v in table)
+    return table

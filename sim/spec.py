@@ -5,6 +5,7 @@ Loaded and validated by :mod:`sim.scenario`; documented field by field in docs/s
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -145,6 +146,7 @@ class SensorSpec:
 class UncertaintySpec:
     rate_per_min: float
     length_m: float
+    cap: float  # U never grows above this (the paper's U is in [0, 1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,6 +177,9 @@ class Scenario:
     airspace: AirspaceSpec
     sensor: SensorSpec
     uncertainty: UncertaintySpec
+    plateau_tolerance: float = 0.1  # contained: last ring within this share of the window mean
+    planner: Mapping[str, Any] = field(repr=False, default_factory=dict)  # [planner], read-only
+    overrides: tuple[tuple[str, Any], ...] = ()  # the --set KEY=VALUE it was built with
     raw: dict[str, Any] = field(repr=False, default_factory=dict)
 
     @property

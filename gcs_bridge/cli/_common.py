@@ -1,6 +1,17 @@
-"""What every subcommand shares: the user-error type and small argument parsers."""
+"""What every subcommand shares: the user-error type, ``--set`` and the scenario loader.
+
+``--set KEY=VALUE`` (repeatable) overrides any scenario field or planner constant by its
+dotted path (:mod:`sim._overrides`); :func:`load_checked` loads a case or a scenario file
+with the overrides and checks the planners' constants, turning any problem into one
+:class:`CliError` line (exit status 2). sim and the planners are imported only when used.
+"""
 
 from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 
 class CliError(Exception):
@@ -9,3 +20,55 @@ class CliError(Exception):
     def __init__(self, message: str, status: int = 2) -> None:
         super().__init__(message)
         self.status = status
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario field or planner constant by its dotted path, e.g. "
+        "suppression.gamma_full=10 or planner.suppression.rollout=20 (repeatable)",
+    )
+
+
+def parse_overrides(items: Sequence[str]) -> tuple[tuple[str, Any], ...]:
+    """``--set`` items as (key, value) pairs; the last of a key repeated wins."""
+    from sim.scenario import ScenarioError, parse_override
+
+    try:
+        pairs = dict(parse_override(item) for item in items)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from exc
+    return tuple(pairs.items())
+
+
+def overrides_record(overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
+    """The overrides as recorded in summary.json and sweeps.jsonl: {key: value}."""
+    return dict(overrides)
+
+
+def load_checked(
+    case: int | None = None,
+    scenario_file: Path | None = None,
+    spread: str | None = None,
+    overrides: Sequence[tuple[str, Any]] = (),
+) -> Any:
+    """The scenario (a case, or a file) with ``overrides``, its planner constants checked."""
+    from sim.scenario import ScenarioError, load_case, load_scenario
+
+    try:
+        if scenario_file is not None:
+            scenario = load_scenario(scenario_file, spread=spread, overrides=overrides)
+        else:
+            scenario = load_case(1 if case is None else case, spread=spread, overrides=overrides)
+        try:
+            from planners.factory import check_planner_constants
+        except ImportError:  # a build without the planners: nothing more to check
+            return scenario
+        check_planner_constants(scenario)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from exc
+    return scenario

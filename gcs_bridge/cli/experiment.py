@@ -3,7 +3,11 @@
 ``wildfire-gcs experiment suppression|joint|surveillance|dispatch`` runs the experiment's
 episode grid (see :mod:`planners.experiments.spec`) into ``--out`` (results.csv,
 timelines.csv), resuming what is already there, then writes tables.md and the figures from
-everything in the folder. docs/experiments.md describes the experiments and the files.
+everything in the folder. ``--set KEY=VALUE`` changes a scenario field or planner constant
+for every episode (recorded in sweeps.jsonl). ``wildfire-gcs experiment sensitivity --param
+KEY --values V1,V2`` runs the suppression experiment (``--joint``: the joint one) once per
+value (:mod:`planners.experiments.sensitivity`). docs/experiments.md describes the
+experiments and the files.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-from gcs_bridge.cli._common import CliError
+from gcs_bridge.cli._common import CliError, add_set_option, load_checked, parse_overrides
 
 T = TypeVar("T")
 
@@ -39,7 +43,11 @@ def register(subparsers: Any, name: str, help_text: str) -> None:
     from planners.experiments.spec import EXPERIMENTS, METHODS
 
     p = subparsers.add_parser(name, help=help_text, description=__doc__.splitlines()[0])
-    p.add_argument("experiment", choices=tuple(EXPERIMENTS), help="which of the paper's results")
+    p.add_argument(
+        "experiment",
+        choices=(*EXPERIMENTS, "sensitivity"),
+        help="which of the paper's results, or a sensitivity sweep of one constant",
+    )
     p.add_argument("--runs", type=int, help="runs per (case, spread, method) (default 20)")
     p.add_argument("--cases", type=_listed(int, "cases"), help="e.g. 1,2 (default: the paper's)")
     p.add_argument("--spreads", type=_listed(str, "spreads"), help="e.g. moderate,rapid")
@@ -70,6 +78,21 @@ def register(subparsers: Any, name: str, help_text: str) -> None:
     )
     p.add_argument("--out", type=Path, help="output folder (default runs/experiment-<name>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_set_option(p)
+    s = p.add_argument_group("sensitivity")
+    s.add_argument(
+        "--param", metavar="KEY", help="the --set key to vary, e.g. suppression.gamma_full"
+    )
+    s.add_argument(
+        "--values",
+        type=_listed(str, "values"),
+        help="its values, e.g. 4,8,12,20 (one experiment per value)",
+    )
+    s.add_argument(
+        "--joint",
+        action="store_true",
+        help="run the joint experiment per value (default: suppression, perfect information)",
+    )
     p.set_defaults(handler=run)
 
 
@@ -91,38 +114,33 @@ def _backend(args: argparse.Namespace) -> Any:
     return Serial() if workers == 1 else Pool(workers)
 
 
+def _check_overrides(cases: list[int] | None, overrides: Any) -> None:
+    """Load every case of the sweep with ``overrides``: a bad key or value is exit 2 now."""
+    for case in cases or (1,):
+        load_checked(case=case, overrides=overrides)
+
+
 def run(args: argparse.Namespace) -> int:
-    from planners.experiments.episode import planners_available
     from planners.experiments.report import write_report
     from planners.experiments.runner import run_sweep
-    from planners.experiments.spec import EXPERIMENTS, Budget, GridError, build_grid
+    from planners.experiments.spec import EXPERIMENTS, GridError, build_grid
     from planners.experiments.store import StoreError
 
+    if args.experiment == "sensitivity":
+        return _sensitivity(args)
+    if args.param is not None or args.values is not None or args.joint:
+        raise CliError("--param, --values and --joint belong to `experiment sensitivity`")
     exp = EXPERIMENTS[args.experiment]
-    quick = QUICK if args.quick else {}
-    runs = args.runs if args.runs is not None else quick.get("runs", 20)
-    cases = args.cases if args.cases is not None else (exp.cases[:1] if args.quick else None)
-    budget = Budget(
-        minutes=args.minutes if args.minutes is not None else quick.get("minutes"),
-        iterations=args.iterations if args.iterations is not None else quick.get("iterations"),
-        time_limit_s=args.time_limit,
-    )
+    runs, cases, budget = _grid_options(args, exp)
+    overrides = parse_overrides(args.overrides)
     try:
-        specs = build_grid(args.experiment, runs, cases, args.spreads, args.methods, budget)
+        specs = build_grid(
+            args.experiment, runs, cases, args.spreads, args.methods, budget, overrides
+        )
     except GridError as exc:
         raise CliError(str(exc)) from exc
-    needs = sorted(
-        {
-            s.method
-            for s in specs
-            if (s.surveillance, s.suppression) != ("none", "none") or s.early_dispatch
-        }
-    )
-    if needs and not planners_available():
-        raise CliError(
-            f"methods {', '.join(needs)} need the planners (planners.make_controller),"
-            " which this build lacks; --methods none runs without them"
-        )
+    _check_overrides(list(cases or exp.cases), overrides)
+    _need_planners(specs)
     out = args.out or Path("runs") / f"experiment-{args.experiment}"
     backend = _backend(args)
     started = time.perf_counter()
@@ -138,4 +156,87 @@ def run(args: argparse.Namespace) -> int:
     )
     for path in written:
         print(f"  {path}")
+    return 0
+
+
+def _grid_options(args: argparse.Namespace, exp: Any) -> tuple[int, Any, Any]:
+    """(runs, cases, budget) from the flags, --quick filling what they leave open."""
+    from planners.experiments.spec import Budget
+
+    quick = QUICK if args.quick else {}
+    runs = args.runs if args.runs is not None else quick.get("runs", 20)
+    cases = args.cases if args.cases is not None else (exp.cases[:1] if args.quick else None)
+    budget = Budget(
+        minutes=args.minutes if args.minutes is not None else quick.get("minutes"),
+        iterations=args.iterations if args.iterations is not None else quick.get("iterations"),
+        time_limit_s=args.time_limit,
+    )
+    return runs, cases, budget
+
+
+def _need_planners(specs: Any) -> None:
+    from planners.experiments.episode import planners_available
+
+    needs = sorted(
+        {
+            s.method
+            for s in specs
+            if (s.surveillance, s.suppression) != ("none", "none") or s.early_dispatch
+        }
+    )
+    if needs and not planners_available():
+        raise CliError(
+            f"methods {', '.join(needs)} need the planners (planners.make_controller),"
+            " which this build lacks; --methods none runs without them"
+        )
+
+
+def _sensitivity(args: argparse.Namespace) -> int:
+    from planners.experiments.sensitivity import parse_values, run_sensitivity
+    from planners.experiments.spec import EXPERIMENTS, GridError, build_grid
+    from planners.experiments.store import StoreError
+    from sim.scenario import ScenarioError
+
+    if args.param is None or args.values is None:
+        raise CliError("sensitivity needs --param KEY and --values V1,V2,...")
+    experiment = "joint" if args.joint else "suppression"
+    exp = EXPERIMENTS[experiment]
+    runs, cases, budget = _grid_options(args, exp)
+    overrides = parse_overrides(args.overrides)
+    chosen_cases = list(cases or exp.cases)
+    try:
+        values = parse_values(args.param, args.values)
+        _need_planners(build_grid(experiment, 1, cases, args.spreads, args.methods, budget))
+    except (ScenarioError, GridError) as exc:
+        raise CliError(str(exc)) from exc
+    out = args.out or Path("runs") / "sensitivity" / args.param
+    backend = _backend(args)
+    started = time.perf_counter()
+    try:
+        done = run_sensitivity(
+            experiment,
+            args.param,
+            values,
+            out,
+            runs=runs,
+            cases=cases,
+            spreads=args.spreads,
+            methods=args.methods,
+            budget=budget,
+            overrides=overrides,
+            backend=backend,
+            progress=not args.no_progress,
+            check=lambda value_overrides: _check_overrides(chosen_cases, value_overrides),
+        )
+    except (ScenarioError, GridError, StoreError) as exc:
+        raise CliError(str(exc)) from exc
+    ran = sum(r.report.ran for r in done)
+    print(
+        f"sensitivity of {experiment} to {args.param}: {len(done)} values, {ran} episodes run, "
+        f"{time.perf_counter() - started:.1f} s"
+    )
+    for r in done:
+        print(f"  {args.param} = {r.value}: {r.folder} ({r.report.wall_s:.1f} s)")
+    for name in ("results.csv", "tables.md", "sensitivity.png"):
+        print(f"  {Path(out) / name}")
     return 0

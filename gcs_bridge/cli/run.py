@@ -16,7 +16,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from gcs_bridge.cli._common import CliError
+from gcs_bridge.cli._common import (
+    CliError,
+    add_set_option,
+    load_checked,
+    overrides_record,
+    parse_overrides,
+)
 
 SURVEILLANCE = ("uncertainty", "myopic", "none")
 SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
@@ -53,18 +59,13 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
     p.add_argument("--incident", default="demo")
     p.add_argument("--speedup", type=float, default=1.0)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_set_option(p)
     p.set_defaults(handler=run)
 
 
 def _load(args: argparse.Namespace):
-    from sim.scenario import ScenarioError, load_case, load_scenario
-
-    try:
-        if args.scenario is not None:
-            return load_scenario(args.scenario, spread=args.spread)
-        return load_case(args.case, spread=args.spread)
-    except ScenarioError as exc:
-        raise CliError(str(exc)) from exc
+    overrides = parse_overrides(args.overrides)
+    return load_checked(args.case, args.scenario, args.spread, overrides)
 
 
 def _check(args: argparse.Namespace, horizon: int) -> None:
@@ -130,6 +131,7 @@ def _settings(args: argparse.Namespace, scenario: Any, minutes: int) -> dict[str
         "mavlink": not args.no_mavlink,
         "zenoh": not args.no_zenoh,
         "incident": args.incident,
+        "overrides": overrides_record(scenario.overrides),
         "versions": {
             "wildfire_teaming": __version__,
             "python": platform.python_version(),

@@ -5,8 +5,11 @@
 - :mod:`~planners.experiments.store`: results.csv and timelines.csv, resumable.
 - :mod:`~planners.experiments.runner`: serial, process-pool and Ray backends; the sweep.
 - :mod:`~planners.experiments.stats`: mean ± 95 % CI, Welch's t-test.
-- :mod:`~planners.experiments.report`, :mod:`~planners.experiments.tables`,
-  :mod:`~planners.experiments.figures`: tables.md and the PNG figures from the saved files.
+- :mod:`~planners.experiments.sweepdata`: a sweep folder read back (samples, curves);
+  :mod:`~planners.experiments.tables` and :mod:`~planners.experiments.figures` render it,
+  :mod:`~planners.experiments.report` writes both (one way: report -> tables, figures ->
+  sweepdata).
+- :mod:`~planners.experiments.sensitivity`: one experiment per value of a constant.
 """
 
 from planners.experiments.runner import Pool, Ray, Serial, run_sweep

@@ -101,7 +101,7 @@ def make_controller_for(spec: EpisodeSpec, scenario: Scenario) -> Controller:
 
 def run_spec(spec: EpisodeSpec) -> EpisodeOutcome:
     """Run one episode of a sweep (the function every backend calls)."""
-    scenario = load_case(spec.case, spec.spread)
+    scenario = load_case(spec.case, spec.spread, overrides=spec.overrides)
     controller = make_controller_for(spec, scenario)
     result = run_episode(
         scenario,
@@ -129,6 +129,8 @@ def run_spec(spec: EpisodeSpec) -> EpisodeOutcome:
     }
     row.update({k: summary.get(k) for k in SUMMARY_FIELDS})
     extra = {k: v for k, v in summary.items() if k not in SUMMARY_FIELDS and k not in _DUPLICATES}
+    if spec.overrides:
+        extra["overrides"] = dict(spec.overrides)
     row["extra"] = json.dumps(extra, sort_keys=True, default=str)
     timeline = [
         {k: (spec.episode_id if k == "episode_id" else minute.get(k)) for k in TIMELINE_FIELDS}

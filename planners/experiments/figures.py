@@ -6,8 +6,9 @@
 - ``status.png``: % of runs fully suppressed / contained / escaped per method (Fig. 20).
 - ``surveillance-accuracy.png``: overall and burning-cell belief accuracy over time (Fig. 15).
 - ``dispatch-prediction.png``: the early-dispatch rule's linear-regression prediction of
-  the ring radius at the horizon, made at each minute T from the ring radii at the drop
-  minutes up to T (the paper's Algorithm 5), for no, one and two aircraft (Fig. 14).
+  the ring radius at the horizon, made at each minute T from the ring radii at the minutes
+  T' <= T with T' mod d_T = 0 (the paper's Algorithm 5), for no, one and two aircraft
+  (Fig. 14).
 """
 
 from __future__ import annotations
@@ -24,11 +25,10 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from planners.dispatch import DispatchConfig, linear_regression
-from planners.experiments.report import SweepData
 from planners.experiments.spec import METHODS
 from planners.experiments.stats import mean_ci
+from planners.experiments.sweepdata import SweepData
 from sim.metrics import STATUSES
-from sim.scenario import load_case
 
 __all__ = ["predicted_ring_curve", "write_figures"]
 
@@ -46,7 +46,7 @@ def predicted_ring_curve(
     radius at ``horizon``, regressed on the ring radii at the ``sample_minutes`` <= T.
 
     The regressor is the planners' own (:func:`planners.dispatch.linear_regression`), fed the
-    samples it sees in an episode (one per drop minute); NaN until ``min_points`` samples.
+    samples it sees in an episode (one every d_T minutes); NaN until ``min_points`` samples.
     """
     out = np.full(horizon + 1, np.nan)
     minutes = np.array([t for t in sample_minutes if t <= horizon], dtype=int)
@@ -146,8 +146,9 @@ def _status(data: SweepData, path: Path) -> Path:
     return path
 
 
-def _drop_minutes(case: int) -> list[int]:
-    return load_case(case).timeline.drop_minutes()
+def _sample_minutes(horizon: int) -> list[int]:
+    """The minutes Algorithm 5 samples the ring at (t mod d_T = 0)."""
+    return list(range(0, horizon + 1, DispatchConfig().sample_every_min))
 
 
 def write_figures(data: SweepData, folder: Path) -> list[Path]:
@@ -178,7 +179,7 @@ def write_figures(data: SweepData, folder: Path) -> list[Path]:
             data,
             folder / "dispatch-prediction.png",
             ring,
-            curve=lambda case, r: predicted_ring_curve(r, _drop_minutes(case), horizon),
+            curve=lambda case, r: predicted_ring_curve(r, _sample_minutes(horizon), horizon),
             label=lambda m: DISPATCH_LABELS.get(m, m),
         ),
         _status(data, folder / "status.png"),

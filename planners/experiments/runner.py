@@ -219,7 +219,8 @@ def run_sweep(
         wall_s=time.perf_counter() - started,
         workers=backend.workers,
     )
-    _log_session(Path(out), report, type(backend).__name__)
+    overrides = dict(specs[0].overrides) if specs else {}
+    _log_session(Path(out), report, type(backend).__name__, overrides)
     return report
 
 
@@ -250,12 +251,16 @@ def _code_version() -> dict[str, Any]:
     return info
 
 
-def _log_session(out: Path, report: SweepReport, backend: str) -> None:
-    """Append one line per invocation to sweeps.jsonl: what ran, how long, on which code."""
+def _log_session(
+    out: Path, report: SweepReport, backend: str, overrides: dict[str, Any]
+) -> None:
+    """Append one line per invocation to sweeps.jsonl: what ran, how long, on which code,
+    with which ``--set`` overrides."""
     line = {
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
         "backend": backend,
         **asdict(report),
+        "overrides": overrides,
         "code": _code_version(),
     }
     with (out / "sweeps.jsonl").open("a") as f:

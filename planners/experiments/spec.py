@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from sim.rng import seed_sequence
 from sim.scenario import CASES, SPREADS
@@ -172,6 +173,8 @@ class EpisodeSpec:
     perfect_information: bool
     early_dispatch: bool
     budget: Budget
+    #: ``--set`` overrides of the scenario and planner constants, (dotted key, value) pairs
+    overrides: tuple[tuple[str, Any], ...] = ()
 
     @property
     def episode_id(self) -> str:
@@ -209,8 +212,12 @@ def build_grid(
     spreads: Sequence[str] | None = None,
     methods: Sequence[str] | None = None,
     budget: Budget | None = None,
+    overrides: Sequence[tuple[str, Any]] = (),
 ) -> list[EpisodeSpec]:
-    """Every episode of ``experiment`` in a fixed order (case, spread, run, method)."""
+    """Every episode of ``experiment`` in a fixed order (case, spread, run, method).
+
+    ``overrides`` change the scenario of every episode; they leave the seeds alone, so the
+    same (case, spread, run) fights the same draws under every value of a constant."""
     if experiment not in EXPERIMENTS:
         raise GridError(
             f"experiment: unknown {experiment!r}; expected one of {', '.join(EXPERIMENTS)}"
@@ -248,6 +255,7 @@ def build_grid(
                             perfect_information=exp.perfect_information,
                             early_dispatch=m.early_dispatch,
                             budget=budget,
+                            overrides=tuple(overrides),
                         )
                     )
     return grid

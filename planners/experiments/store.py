@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -28,6 +29,10 @@ TIMELINES = "timelines.csv"
 #: settings every episode of one folder shares: one experiment (its tables.md and figures),
 #: one budget (the episode id leaves the budget out)
 _SHARED = ("experiment", "horizon_min", "iterations", "time_limit_s")
+
+
+def _overrides_text(overrides: Mapping[str, Any]) -> str:
+    return " ".join(f"{k}={v!r}" for k, v in sorted(overrides.items())) or "(none)"
 
 
 class StoreError(ValueError):
@@ -133,6 +138,7 @@ class SweepStore:
             "iterations": format_value(spec.budget.iterations),
             "time_limit_s": format_value(spec.budget.time_limit_s),
         }
+        overrides = _overrides_text(dict(spec.overrides))
         for row in self.rows:
             for key in _SHARED:
                 if row[key] != wanted[key]:
@@ -140,6 +146,12 @@ class SweepStore:
                         f"{self.results_path} holds episodes with {key}={row[key] or 'default'},"
                         f" this sweep asks for {wanted[key] or 'default'}; use another --out"
                     )
+            held = _overrides_text(json.loads(row["extra"] or "{}").get("overrides", {}))
+            if held != overrides:
+                raise StoreError(
+                    f"{self.results_path} holds episodes run with --set {held},"
+                    f" this sweep asks for --set {overrides}; use another --out"
+                )
 
     def pending(self, specs: Sequence[EpisodeSpec]) -> list[EpisodeSpec]:
         """The episodes of ``specs`` not yet in results.csv, in their order."""

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.experiments.report import SweepData
 from planners.experiments.spec import EXPERIMENTS, METHODS
 from planners.experiments.stats import beats, mean_ci
+from planners.experiments.sweepdata import SweepData
 from sim.metrics import STATUSES
 
 __all__ = [

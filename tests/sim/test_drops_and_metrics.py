@@ -71,7 +71,7 @@ def test_ring_radius_is_the_mean_distance_of_burning_cells_from_the_origin():
     ],
 )
 def test_status_follows_the_papers_plateau_rule(burning, edge, rings, window, status):
-    assert metrics.final_status(burning, edge, rings, window) == status
+    assert metrics.final_status(burning, edge, rings, window, 0.1) == status
 
 
 def test_reaching_the_grid_edge_is_detected():

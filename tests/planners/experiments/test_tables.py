@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.experiments.report import SweepData
+from planners.experiments.sweepdata import SweepData
 from planners.experiments.tables import bold_methods, dispatch_table, format_cell, metric_table
 
 rng = np.random.default_rng(7)
