@@ -125,21 +125,33 @@ def run_sensitivity(
         specs = build_grid(experiment, runs, cases, spreads, methods, budget, value_overrides)
         plans.append((value, value_folder(Path(out).parent, param, value, is_default), specs))
     done = []
+    wanted = {s.episode_id.split("/", 1)[1] for s in plans[0][2]}
     for value, folder, specs in plans:
         report = run_sweep(specs, folder, backend, progress=progress)
         write_report(folder, experiment)
         done.append(SensitivityRun(value, folder, report))
-        write_sensitivity(out, experiment, param, [(r.value, r.folder) for r in done])
+        write_sensitivity(out, experiment, param, [(r.value, r.folder) for r in done], wanted)
     return done
 
 
 def write_sensitivity(
-    out: Path, experiment: str, param: str, folders: Sequence[tuple[Any, Path]]
+    out: Path,
+    experiment: str,
+    param: str,
+    folders: Sequence[tuple[Any, Path]],
+    episodes: set[str] | None = None,
 ) -> list[Path]:
-    """results.csv, tables.md and sensitivity.png in ``out`` from the values' folders."""
+    """results.csv, tables.md and sensitivity.png in ``out`` from the values' folders.
+
+    ``episodes`` ("case1/moderate/ldm/run0", ...): only these of each folder (a shared
+    ``default`` folder may hold more spreads or methods than this sensitivity asked for).
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = [(value, load(folder, experiment, timelines=False)) for value, folder in folders]
+    if episodes is not None:
+        for _, d in data:
+            d.rows = [r for r in d.rows if r["episode_id"].split("/", 1)[1] in episodes]
     data = [(v, d) for v, d in data if d.rows]
     if not data:
         return []
