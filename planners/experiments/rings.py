@@ -6,13 +6,17 @@ fuel and wind draws, seeds 0..N-1, no early stop at the grid edge) and records t
 radius (:func:`sim.metrics.ring_radius_m`) every ``d_T`` minutes, as Algorithm 5 samples it.
 It writes (default sim/data/dispatch-rings.toml):
 
-- per spread: percentiles of the ring radius at the horizon, and ``settle_min``, the first
-  minute T from which the linear prediction (the planners' own regressor on the samples up
-  to T) is within 10 % of the final ring in 90 % of runs, at every later sample;
+- per spread: percentiles of the ring radius at the horizon, and the share of these
+  unattacked fires the rule would flag, with the median minute it would first do so;
 - the derived thresholds: ``ring_threshold_m`` = the 95th percentile of the moderate ring
-  at the horizon (a moderate fire, even unattacked, stays under it, so as in the paper it
-  does not trigger dispatch), ``time_threshold_min`` = the largest ``settle_min`` of the
-  spreads that exceed the ring threshold (from then on their predictions can be trusted).
+  at the horizon, rounded up (a moderate fire, even unattacked, stays under it, so as in
+  the paper a moderate fire does not trigger dispatch); ``time_threshold_min`` such that
+  the first minute the rule may fire (the first sample past it) is the first sample minute
+  at which Algorithm 5's linear prediction (the planners' own regressor on the samples so
+  far) already flags the median unattacked ultrarapid fire while still flagging no more
+  than 5 % of unattacked moderate ones: from then on the rule tells the two apart. (The
+  linear prediction of a ring that grows faster than linearly is low early on, so the rule
+  is conservative before then.)
 
 sim/data/planners.toml ``[dispatch]`` carries these two values; a test checks they agree.
 The run is deterministic (seeded) and takes a few seconds.
@@ -33,11 +37,9 @@ from sim.rng import generator
 from sim.scenario import SPREADS, load_case
 from sim.world import World
 
-__all__ = ["derive", "ring_series", "settle_minute", "write_toml"]
+__all__ = ["derive", "first_flag", "predictions", "ring_series", "write_toml"]
 
 PERCENTILES = (5, 25, 50, 75, 95)
-TOLERANCE = 0.10  # the paper: the prediction "stabilizes to within 10 % of the final outcome"
-SHARE = 0.90  # ... in this share of runs
 
 
 def ring_series(case: int, spread: str, runs: int, every: int) -> tuple[np.ndarray, np.ndarray]:
@@ -60,45 +62,67 @@ def ring_series(case: int, spread: str, runs: int, every: int) -> tuple[np.ndarr
     return minutes, rings
 
 
-def settle_minute(minutes: np.ndarray, rings: np.ndarray, min_points: int) -> int | None:
-    """The first sample minute from which the prediction of the final ring stays within
-    ``TOLERANCE`` of it in ``SHARE`` of runs (None if it never does)."""
+def predictions(minutes: np.ndarray, rings: np.ndarray, min_points: int) -> np.ndarray:
+    """(runs, len(minutes)): Algorithm 5's prediction of the ring at the last minute, made
+    at each sample minute from the samples so far (the planners' regressor); NaN before
+    ``min_points`` samples."""
     horizon = float(minutes[-1])
     rng = np.random.default_rng(0)  # the linear regressor draws nothing
-    ok = np.zeros((rings.shape[0], len(minutes)), dtype=bool)
+    out = np.full(rings.shape, np.nan)
     for run, ring in enumerate(rings):
-        final = ring[-1]
         for k in range(min_points - 1, len(minutes)):
-            pred = linear_regression(minutes[: k + 1], ring[: k + 1], horizon, rng)
-            ok[run, k] = final > 0 and abs(pred - final) <= TOLERANCE * final
-    good = ok.mean(axis=0) >= SHARE
-    for k in range(len(minutes)):
-        if good[k:].all() and k >= min_points - 1:
-            return int(minutes[k])
-    return None
+            out[run, k] = linear_regression(minutes[: k + 1], ring[: k + 1], horizon, rng)
+    return out
+
+
+def first_flag(minutes: np.ndarray, pred: np.ndarray, ring: float, after: float) -> np.ndarray:
+    """Per run, the first sample minute t > ``after`` whose prediction exceeds ``ring``
+    (NaN when none does): when the rule would call the second helicopter."""
+    flags = (pred > ring) & (minutes[None, :] > after)
+    first = np.full(pred.shape[0], np.nan)
+    for run, row in enumerate(flags):
+        hits = np.flatnonzero(row)
+        if len(hits):
+            first[run] = minutes[hits[0]]
+    return first
 
 
 def derive(case: int, runs: int, spreads: Sequence[str] = SPREADS) -> dict[str, object]:
     """The distributions and the thresholds (see the module docstring)."""
     cfg = DispatchConfig()
-    out: dict[str, object] = {"case": case, "runs": runs, "sample_every_min": cfg.sample_every_min}
+    series = {s: ring_series(case, s, runs, cfg.sample_every_min) for s in spreads}
+    minutes = series[spreads[0]][0]
+    preds = {s: predictions(minutes, r, cfg.min_points) for s, (_, r) in series.items()}
+    ring = math.ceil(float(np.percentile(series["moderate"][1][:, -1], 95)))
+    time = None
+    for k in range(cfg.min_points - 1, len(minutes)):
+        t = minutes[k]
+        fast = np.nanmedian(preds["ultrarapid"][:, k]) > ring
+        if fast and np.nanpercentile(preds["moderate"][:, k], 95) <= ring:
+            time = int(t)
+            break
+    # "t > time threshold": the first minute the rule may fire is the sample at `time`
+    after = (time if time is not None else float(minutes[-1])) - cfg.sample_every_min
     per: dict[str, dict[str, object]] = {}
-    for spread in spreads:
-        minutes, rings = ring_series(case, spread, runs, cfg.sample_every_min)
+    for spread, (_, rings) in series.items():
         final = rings[:, -1]
+        flagged = first_flag(minutes, preds[spread], ring, after)
+        hit = flagged[~np.isnan(flagged)]
         per[spread] = {
             "ring_at_horizon_mean_m": round(float(final.mean()), 2),
             **{f"ring_at_horizon_p{p}_m": round(float(np.percentile(final, p)), 2)
                for p in PERCENTILES},
-            "settle_min": settle_minute(minutes, rings, cfg.min_points),
+            "unsuppressed_flagged_share": round(float(len(hit) / len(flagged)), 3),
+            "unsuppressed_flagged_median_t_min": float(np.median(hit)) if len(hit) else None,
         }
-    ring = float(per["moderate"]["ring_at_horizon_p95_m"])  # type: ignore[arg-type]
-    faster = [s for s in spreads if float(per[s]["ring_at_horizon_p50_m"]) > ring]  # type: ignore[arg-type]
-    settles = [per[s]["settle_min"] for s in faster if per[s]["settle_min"] is not None]
-    out["ring_threshold_m"] = math.ceil(ring)
-    out["time_threshold_min"] = int(max(settles)) if settles else None  # type: ignore[arg-type]
-    out["spreads"] = per
-    return out
+    return {
+        "case": case,
+        "runs": runs,
+        "sample_every_min": cfg.sample_every_min,
+        "ring_threshold_m": ring,
+        "time_threshold_min": None if time is None else time - cfg.sample_every_min,
+        "spreads": per,
+    }
 
 
 def write_toml(result: dict[str, object], path: Path) -> None:
@@ -115,7 +139,8 @@ def write_toml(result: dict[str, object], path: Path) -> None:
     for spread, values in result["spreads"].items():  # type: ignore[attr-defined]
         lines += ["", f"[spreads.{spread}]"]
         for key, value in values.items():
-            lines.append(f"{key} = {'nan' if value is None else value}")
+            if value is not None:  # TOML has no null: a missing key means "never"
+                lines.append(f"{key} = {value}")
     path.write_text("\n".join(lines) + "\n")
 
 
