@@ -61,7 +61,7 @@ def test_linear_regression_is_robust_to_noise_and_short_series():
 
 def test_the_ring_of_the_belief_is_sampled_when_t_mod_d_T_is_zero(case1):
     planner = EarlyDispatch(DispatchConfig(sample_every_min=5), np.random.default_rng(0))
-    for v in views(case1, lambda t: 4.0 + 0.5 * t, range(0, 31)):
+    for v in views(case1, lambda t: 4.0 + 0.5 * t, range(31)):
         planner.decide(v)
     assert [t for t, _ in planner.history] == [0, 5, 10, 15, 20, 25, 30]
     for t, r in planner.history:
@@ -74,7 +74,7 @@ def test_dispatch_fires_once_past_the_time_and_ring_thresholds(case1):
                          sample_every_min=5)
     planner = EarlyDispatch(cfg, np.random.default_rng(0))
     calls = [(v.t, *planner.decide(v)) for v in views(case1, lambda t: 4.0 + 0.4 * t,
-                                                     range(0, 120))]
+                                                     range(120))]
     fired = [t for t, ok, _ in calls if ok]
     assert fired == [30]  # t = 25 is not past 25 min; only once
     info = dict(calls[30][2])
@@ -83,7 +83,7 @@ def test_dispatch_fires_once_past_the_time_and_ring_thresholds(case1):
 
 def test_dispatch_stays_quiet_for_a_contained_fire_and_between_samples(case1):
     planner = EarlyDispatch(DispatchConfig(), np.random.default_rng(0))
-    out = [planner.decide(v) for v in views(case1, lambda t: 12.0, range(0, 120))]
+    out = [planner.decide(v) for v in views(case1, lambda t: 12.0, range(120))]
     assert not any(ok for ok, _ in out)
     assert out[41] == (False, {})
 
@@ -97,7 +97,7 @@ def test_regressors_plug_in(case1):
 
     planner = EarlyDispatch(DispatchConfig(time_threshold_min=5), np.random.default_rng(0),
                             regressor=constant)
-    results = [planner.decide(v) for v in views(case1, lambda t: 3.0, range(0, 11))]
+    results = [planner.decide(v) for v in views(case1, lambda t: 3.0, range(11))]
     assert results[10][0] and results[10][1]["dispatch_predicted_ring_m"] == 99.0
     assert seen == [((0.0, 5.0, 10.0), 120.0)]
 

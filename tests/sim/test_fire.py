@@ -216,18 +216,32 @@ def test_wind_favours_downwind_spread_most_and_upwind_least():
     assert downwind == pytest.approx(np.exp(0.045 * 8))
 
 
+def _eastward_shift_cells(model, scenario, seeds=range(30), minutes=40) -> np.ndarray:
+    """Per seed, how far east of the origin the burned cells' centre lies, in cells."""
+    shifts = []
+    for seed in seeds:
+        s = FireState.ignite(np.full(scenario.shape, 30, np.int16), scenario.fire.ignition)
+        s = model.propagate(s, 0, minutes, np.random.default_rng(seed))
+        shifts.append(np.argwhere(s.ignited)[:, 1].mean() - scenario.fire_origin[1])
+    return np.array(shifts)
+
+
+def _clearly_positive(x: np.ndarray, margin: float) -> bool:
+    """The lower end of a 99.9 % confidence interval of the mean exceeds ``margin``."""
+    half = stats.t.ppf(0.9995, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    return x.mean() - half > margin
+
+
 def test_fire_runs_downwind(case1):
     from sim.wind import WindSeries
     from sim.world import FireModel
 
-    sc = case1
     n = 61
-    wind = WindSeries(np.full(n, 270.0), np.full(n, 8.0))
-    model = FireModel(sc, wind)
-    s = FireState.ignite(np.full(sc.shape, 30, np.int16), sc.fire.ignition)
-    s = model.propagate(s, 0, 40, np.random.default_rng(0))
-    cols = np.argwhere(s.ignited)[:, 1]
-    assert cols.mean() > sc.fire_origin[1] + 3
+    model = FireModel(case1, WindSeries(np.full(n, 270.0), np.full(n, 8.0)))
+    shifts = _eastward_shift_cells(model, case1)
+    assert _clearly_positive(shifts, 2.0), shifts
+    calm = FireModel(case1, WindSeries(np.full(n, 270.0), np.zeros(n)))
+    assert abs(_eastward_shift_cells(calm, case1).mean()) < 1.0  # no wind: no drift
 
 
 def test_fire_runs_up_slope():
@@ -251,22 +265,20 @@ def test_fire_runs_up_slope():
     )
     assert sc.elevation[:, -1].mean() > sc.elevation[:, 0].mean() + 50  # rises to the east
     model = FireModel(sc, WindSeries(np.zeros(61), np.zeros(61)))
-    s = FireState.ignite(np.full(sc.shape, 30, np.int16), sc.fire.ignition)
-    s = model.propagate(s, 0, 40, np.random.default_rng(0))
-    cols = np.argwhere(s.ignited)[:, 1]
-    assert cols.mean() > sc.fire_origin[1] + 3
+    assert _clearly_positive(_eastward_shift_cells(model, sc), 2.0)
 
 
 def test_spread_classes_order_burned_area_slow_to_ultrarapid():
     from sim.world import World
 
-    means = []
+    sizes = []
     for spread in ("slow", "moderate", "rapid", "ultrarapid"):
         sc = load_case(1, spread)
-        sizes = []
-        for seed in range(4):
+        per = []
+        for seed in range(16):
             w = World.create(sc, seed)
             s = w.model.propagate(w.ignition(), 0, 60, np.random.default_rng(seed))
-            sizes.append(int(s.ignited.sum()))
-        means.append(np.mean(sizes))
-    assert means == sorted(means) and len(set(means)) == 4
+            per.append(int(s.ignited.sum()))
+        sizes.append(np.array(per))
+    for slower, faster in zip(sizes, sizes[1:], strict=False):  # each class clearly faster
+        assert stats.mannwhitneyu(faster, slower, alternative="greater").pvalue < 0.01
