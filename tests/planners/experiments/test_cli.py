@@ -101,3 +101,32 @@ def test_ray_not_installed_is_exit_2(tmp_path: Path, capsys, monkeypatch) -> Non
     ]
     assert main(args) == 2
     assert "pip install 'wildfire-teaming[cluster]'" in capsys.readouterr().err
+
+
+def test_set_reaches_every_episode_and_is_recorded_in_sweeps_jsonl(tmp_path: Path) -> None:
+    out = tmp_path / "set"
+    args = ["experiment", "suppression", *TINY, "--spreads", "rapid", "--out", str(out),
+            "--set", "suppression.gamma_full=10", "--set", "planner.suppression.rollout=5"]
+    assert main(args) == 0
+    session = json.loads((out / "sweeps.jsonl").read_text().splitlines()[-1])
+    assert session["overrides"] == {"suppression.gamma_full": 10, "planner.suppression.rollout": 5}
+    for row in read_rows(out / RESULTS, RESULT_FIELDS):
+        assert json.loads(row["extra"])["overrides"]["suppression.gamma_full"] == 10
+    # the same folder with other overrides is refused: its numbers would mix two models
+    again = ["experiment", "suppression", *TINY, "--spreads", "rapid", "--out", str(out)]
+    assert main(again) == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "suppression.gama_full=1"], "--set: [suppression.gama_full] is not a field"),
+        (["--set", "spread.moderate.p0=2"], "[spread.moderate.p0=2] must be in (0, 1]"),
+        (["--set", "planner.asr.quantile=x"], "[planner.asr.quantile=x] must be a number"),
+    ],
+)
+def test_a_bad_set_on_experiment_is_one_line_and_exit_2(tmp_path, capsys, args, message):
+    code = main(["experiment", "suppression", *TINY, "--out", str(tmp_path / "x"), *args])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1
+    assert not (tmp_path / "x").exists()  # nothing ran
