@@ -28,13 +28,16 @@ step() {  # name key values spreads
     echo "$(date -u +%H:%M:%S) done $key=$values"
 }
 
+# Priority order on a shared 2-core machine (about 7 episodes a minute): the default, then
+# the weaker-drop direction of each constant (the question is whether the findings survive
+# less decisive drops than ours), then more values if time allows.
 step gamma_full suppression.gamma_full 20 moderate,rapid
 step gamma_full suppression.gamma_full 20,4 moderate,rapid
 step moderate_p0 spread.moderate.p0 0.07,0.055 moderate
 step gamma_full suppression.gamma_full 20,4,10 moderate,rapid
-step p_partial suppression.p_partial 0.3,0.1 moderate,rapid
-step p_partial suppression.p_partial 0.3,0.1,0.6 moderate,rapid
+step p_partial suppression.p_partial 0.3,0.6 moderate,rapid
 step gamma_partial suppression.gamma_partial 6,2 moderate,rapid
+step p_partial suppression.p_partial 0.3,0.6,0.1 moderate,rapid
 step gamma_partial suppression.gamma_partial 6,2,12 moderate,rapid
 step gamma_full suppression.gamma_full 20,4,10,14 moderate,rapid
 echo "$(date -u +%H:%M:%S) all done"
