@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -280,5 +282,5 @@ def test_spread_classes_order_burned_area_slow_to_ultrarapid():
             s = w.model.propagate(w.ignition(), 0, 60, np.random.default_rng(seed))
             per.append(int(s.ignited.sum()))
         sizes.append(np.array(per))
-    for slower, faster in zip(sizes, sizes[1:], strict=False):  # each class clearly faster
+    for slower, faster in itertools.pairwise(sizes):  # each class clearly faster
         assert stats.mannwhitneyu(faster, slower, alternative="greater").pvalue < 0.01
