@@ -7,7 +7,7 @@ drop minute; the surveillance plans of that minute and of the minutes up to the 
 place the drones for the drop minute, are made knowing the drops and so their axes of
 advance (two minutes let a drone on the axis clear a 30 m keep-out at 20 m a minute).
 Then the runner surveys and suppresses. Either planner may be absent: surveillance only,
-suppression only (with perfect information the belief is the truth), or joint. Early
+suppression only (with perfect information the belief sees the true fire), or joint. Early
 dispatch, when present, is asked first.
 
 Planners are duck-typed: a surveillance planner has ``plan(belief, drones, model, t, aoas,

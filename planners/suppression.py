@@ -2,8 +2,9 @@
 
 One minute before a drop the planner searches over drops (:mod:`planners.asr` action ids)
 with depth = the number of successive drops considered (paper: 2). The internal model is
-the View's: today's wind and the elevation, the belief's fuel (the type means unless the
-information is perfect). Three reward models:
+the View's: today's wind and the elevation, the belief's fuel (the type means burned down by
+the model, under perfect information too; the true fuel only with ``fuel.belief =
+"exact"``). Three reward models:
 
 - ``ldm``, localized destruction minimization (Algorithm 3): the drop's reward is
   ``sum_L D(reference) - sum_L D(suppressed)``, D = R B the instantaneous destruction, over
