@@ -254,6 +254,6 @@ def _write_figure(path: Path, param: str, data: Sequence[tuple[Any, SweepData]])
         ax.set_ylabel("resources destroyed at t = 120")
         ax.set_title(f"Case {case}, {spread}")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)))
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(2, len(labels)))
     fig.savefig(path, dpi=110)
     return path
