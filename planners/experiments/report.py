@@ -10,10 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from planners.experiments.figures import write_figures
-from planners.experiments.sweepdata import load
+from planners.experiments.sweepdata import SweepData, load
 from planners.experiments.tables import write_tables
 
-__all__ = ["write_report"]
+__all__ = ["SweepData", "load", "write_report"]  # SweepData, load: re-exported for old imports
 
 
 def write_report(folder: Path, experiment: str) -> list[Path]:
