@@ -19,7 +19,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from gcs_bridge.cli._common import CliError
+from gcs_bridge.cli._common import (
+    CliError,
+    add_set_option,
+    load_checked,
+    overrides_record,
+    parse_overrides,
+)
 from gcs_bridge.mavlink.link import check_url
 
 SURVEILLANCE = ("uncertainty", "myopic", "none")
@@ -85,18 +91,13 @@ def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None
         "--realtime", action="store_true", help="pace minutes by the wall clock (over --speedup)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_set_option(p)
     p.set_defaults(handler=run)
 
 
 def _load(args: argparse.Namespace):
-    from sim.scenario import ScenarioError, load_case, load_scenario
-
-    try:
-        if args.scenario is not None:
-            return load_scenario(args.scenario, spread=args.spread)
-        return load_case(args.case, spread=args.spread)
-    except ScenarioError as exc:
-        raise CliError(str(exc)) from exc
+    overrides = parse_overrides(args.overrides)
+    return load_checked(args.case, args.scenario, args.spread, overrides)
 
 
 def _check(args: argparse.Namespace, horizon: int) -> None:
@@ -176,6 +177,7 @@ def _settings(args: argparse.Namespace, scenario: Any, minutes: int) -> dict[str
         "realtime": args.realtime,
         "zenoh": not args.no_zenoh,
         "incident": args.incident,
+        "overrides": overrides_record(scenario.overrides),
         "versions": {
             "wildfire_teaming": __version__,
             "python": platform.python_version(),

@@ -147,7 +147,7 @@ class Wander:
         return Decision(moves=moves, drops=drops)
 
 
-def _wander_digest(fleet_factory=None):
+def _wander_digest(fleet_factory=None, parts=None):
     sc = scenario_from_dict(
         {"airspace": {"drone_start": [[4, 4, 1], [5, 6, 2]]}, "fire": {"spread": "rapid"}},
         "<golden>",
@@ -155,7 +155,8 @@ def _wander_digest(fleet_factory=None):
     h = hashlib.sha256()
 
     def digest(r):
-        for a in (r.belief.burning, r.belief.uncertainty, r.truth.burning, r.truth.fuel):
+        arrays = (r.belief.burning, r.belief.uncertainty, r.truth.burning, r.truth.fuel)
+        for a in arrays if parts is None else parts(r):
             h.update(np.ascontiguousarray(a).tobytes())
 
     fleet = None if fleet_factory is None else fleet_factory(sc)
@@ -163,14 +164,18 @@ def _wander_digest(fleet_factory=None):
     return h.hexdigest()[:16], result.summary
 
 
+def _truth_and_drones(r):
+    return r.truth.burning, r.truth.fuel, np.array(r.drones or (), dtype=np.int64)
+
+
 def test_the_in_process_fleet_gives_the_episode_of_before_the_fleet_seam_bit_for_bit():
-    # recorded with the code of commit 0ac5504, before sim.episode had a Fleet
-    digest, s = _wander_digest()
-    assert digest == "b5a5b8e849940c1a"
+    # recorded with the code of commit 0ac5504, before sim.episode had a Fleet: the truth and
+    # the drones' cells (the belief has changed since on purpose: drops enter it, issue 12)
+    digest, s = _wander_digest(parts=_truth_and_drones)
+    assert digest == "15ecd94d0527ddb8"
     assert (s["resources_destroyed"], s["keepout_incursions"], s["drops"]) == (236.0, 5, 5)
     assert s["min_drone_separation_m"] == pytest.approx(44.721359549995796)
-    assert s["belief_accuracy_burning"] == pytest.approx(0.748834472680666, abs=0, rel=1e-15)
-    assert _wander_digest(InProcessFleet)[0] == digest  # given explicitly: the same
+    assert _wander_digest(InProcessFleet)[0] == _wander_digest()[0]  # given explicitly: the same
 
 
 class Drifting(InProcessFleet):
