@@ -77,7 +77,9 @@ def _kernel_chances(burning, fuel, q, alpha, delta):
     """P(burning next minute) per cell from the compiled step's deterministic half."""
     b, f = burning[None].copy(), fuel[None].copy()
     out_b, out_f = b.copy(), f.copy()
-    n, cells, probs = fire._prepare(b, f, q, alpha, delta[None], True, out_b, out_f)
+    n, cells, probs = fire._prepare(
+        b, f, q, fire._NO_WIND, False, alpha, delta[None], True, out_b, out_f
+    )
     chance = out_b[0].astype(float)  # unlisted cells: certain (burns on) or impossible
     for k in range(n):
         chance[cells[k, 1], cells[k, 2]] = probs[k]
