@@ -15,6 +15,7 @@ import contextlib
 import logging
 import queue
 import threading
+import time
 from collections.abc import Callable
 from datetime import UTC, datetime
 from typing import Any
@@ -28,6 +29,12 @@ from gcs_bridge.bus.session import BusError
 __all__ = ["BusLink"]
 
 log = logging.getLogger(__name__)
+#: a live ground station whose queryable answered nothing is asked again after this long ...
+_REASK_S = 0.2
+#: ... at most this many times in a row
+_REASK_LIMIT = 25
+#: while the ground station is alive, the latest of every key is asked for this often (s)
+_REFRESH_S = 3.0
 
 
 class BusLink:
@@ -54,6 +61,7 @@ class BusLink:
         self._declared: list[Any] = []
         self._queries: queue.Queue[bool] = queue.Queue()
         self._stop = threading.Event()
+        self._unanswered = 0
         self._thread = threading.Thread(target=self._run, name="advisory-bus", daemon=True)
         self.queries_done = 0
 
@@ -97,24 +105,39 @@ class BusLink:
                 log.info("connected to the ground station's Zenoh network")
             except BusError:
                 continue
+        last = time.monotonic()
         while not self._stop.is_set():
             try:
                 self._queries.get(timeout=0.5)
             except queue.Empty:
-                continue
+                # a live ground station is asked again now and then: a reply or a put lost
+                # on the way (a keep-out is advised once) is healed within _REFRESH_S
+                if not (self.store.link.alive and time.monotonic() - last >= _REFRESH_S):
+                    continue
+            last = time.monotonic()
             self._query()
 
     def _query(self) -> None:
         session = self._session
         if session is None or self._stop.is_set():
             return
+        answered = 0
         try:
             for reply in session.get(self.keys.all, timeout=self._query_timeout):
                 if reply.ok is not None:
+                    answered += 1
                     self.store.ingest(str(reply.ok.key_expr), reply.ok.payload.to_bytes())
         except Exception as exc:  # a closing session; the next appearance asks again
             log.warning("query of %s failed: %s", self.keys.all, exc)
         self.queries_done += 1
+        # The token can reach us before the ground station's queryable is routed to us: a
+        # live ground station that answered nothing is asked again shortly (a few times).
+        if answered:
+            self._unanswered = 0
+        elif self.store.link.alive and self._unanswered < _REASK_LIMIT:
+            self._unanswered += 1
+            if not self._stop.wait(_REASK_S):
+                self._queries.put(True)
 
     def acknowledge(self, drop_t_min: int) -> dict[str, Any]:
         """Publish the crew's acknowledgement of the drop advised for ``drop_t_min``."""
