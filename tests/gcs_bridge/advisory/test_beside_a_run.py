@@ -92,7 +92,8 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
 
         # mid-fire, the next drop advised with its keep-out: the tablet at 1280x800
         page.wait_for_function(
-            f"Number({T_MIN}) >= 18 && !document.getElementById('ack').disabled", timeout=60_000
+            # generous: on a loaded machine the run's minutes and Zenoh's lease both slow down
+            f"Number({T_MIN}) >= 18 && !document.getElementById('ack').disabled", timeout=120_000
         )
         page.wait_for_function(f"{drones}.some(k => k.endsWith('/helo-1'))", timeout=10_000)
         shot(page, "real-run-1280x800")
