@@ -242,11 +242,7 @@ class _Run:
         return helicopters_on_station(self.scenario.timeline, t, self.dispatch_t)
 
     def next_drop(self, t: int) -> int | None:
-        tl = self.scenario.timeline
-        for u in range(t, tl.minutes):
-            if tl.is_drop_minute(u):
-                return u
-        return None
+        return self.scenario.timeline.next_drop_min(t)
 
     def observe(self, t: int) -> None:
         sc = self.scenario

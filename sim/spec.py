@@ -26,6 +26,10 @@ class Timeline:
         start = self.helicopter_on_station_min if on_station_min is None else on_station_min
         return start <= t < self.minutes and (t - start) % self.drop_every_min == 0
 
+    def next_drop_min(self, t: int) -> int | None:
+        """The first drop minute at or after ``t`` (None when no drop is left)."""
+        return next((u for u in range(max(t, 0), self.minutes) if self.is_drop_minute(u)), None)
+
     def drop_minutes(self) -> list[int]:
         return [t for t in range(self.minutes) if self.is_drop_minute(t)]
 

@@ -232,8 +232,7 @@ class EpisodePublisher:
 
     def _next_drop(self, t: int) -> int | None:
         """The first drop minute at or after ``t`` (``sim.episode``'s own rule)."""
-        tl = self.scenario.timeline
-        return next((u for u in range(t, tl.minutes) if tl.is_drop_minute(u)), None)
+        return self.scenario.timeline.next_drop_min(t)
 
     # -- the end -------------------------------------------------------------------------------
 

@@ -126,7 +126,7 @@ class _Minutes:
 
     def next_drop(self, t: int) -> int | None:
         tl = self.scenario.timeline
-        return next((u for u in range(t + 1, tl.minutes) if tl.is_drop_minute(u)), None)
+        return tl.next_drop_min(t + 1)
 
     def tracks(self, record: MinuteRecord) -> list[tuple[float, ...]]:
         if self.fleet is not None:

@@ -98,9 +98,7 @@ def make_frame(run: RunFolder, t: int) -> Frame:
         flown=flown,
         burning_cells=minute.burning_cells,
         resources_destroyed=minute.resources_destroyed,
-        next_drop_t=next(
-            (u for u in range(t, sc.timeline.minutes) if sc.timeline.is_drop_minute(u)), None
-        ),
+        next_drop_t=sc.timeline.next_drop_min(t),
     )
 
 
