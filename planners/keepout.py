@@ -28,11 +28,10 @@ keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airs
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from sim.airspace import (
     MOVES,
@@ -111,7 +110,13 @@ class MoveRules:
 
     def clear(self, p: Position) -> bool:
         """Whether ``p`` is out of every keep-out's band (the state the drop minute needs)."""
-        return min(distance_to_aoa_m(p, a, self.scenario) for a in self.keepouts) >= self.band_m
+        key = ("clear", p[:2])
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = min(
+                distance_to_aoa_m(p, a, self.scenario) for a in self.keepouts
+            ) >= self.band_m
+        return hit
 
     def clearable(self, p1: Position, p2: Position, depth: int = 0) -> bool:
         """Whether the drones at ``p1``, ``p2`` before the move at ``depth`` can both be out of
@@ -134,6 +139,13 @@ class MoveRules:
             return {HOVER}
         if not self.fenced(depth):
             return set(range(N_MOVES))
+        key = ("moves", p)  # fenced moves do not depend on the depth or the drone
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = self._fenced_moves(p)
+        return hit
+
+    def _fenced_moves(self, p: Position) -> set[int]:
         sc = self.scenario
         everything = set(valid_moves(p, sc.airspace))
         if self.clear(p):
@@ -142,16 +154,34 @@ class MoveRules:
         return out or {m for m in everything if move(p, m)[:2] == p[:2]}
 
     def path_clearance(self, p: Position, q: Position) -> float:
-        return min(path_distance_to_aoa_m(p, q, a, self.scenario) for a in self.keepouts)
+        key = ("path", p[:2], q[:2])
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = min(
+                path_distance_to_aoa_m(p, q, a, self.scenario) for a in self.keepouts
+            )
+        return hit
 
     def leaves(self, p: Position, q: Position) -> bool:
         """Whether the straight path p -> q gets farther from the nearest axis all along, by
         at least ``ESCAPE_SLOPE`` metres per metre flown."""
-        sc = self.scenario
-        a, b = np.array(centre_on_fire_grid(p, sc)), np.array(centre_on_fire_grid(q, sc))
-        points = a + np.linspace(0.0, 1.0, _ESCAPE_SAMPLES + 1)[:, None] * (b - a)
-        d = np.array(
-            [min(segment_distance(tuple(x), *axis) for axis in self.keepouts) for x in points]
-        )
-        step = float(np.linalg.norm(b - a)) / _ESCAPE_SAMPLES
-        return bool(np.all(np.diff(d) * sc.cell_m >= ESCAPE_SLOPE * step * sc.cell_m - 1e-9))
+        key = ("leaves", p[:2], q[:2])
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = _leaves(p, q, self.keepouts, self.scenario)
+        return hit
+
+
+#: where along a leaving path its distance to the axes is checked (numpy.linspace's points)
+_FRACTIONS = (*(i * (1.0 / _ESCAPE_SAMPLES) for i in range(_ESCAPE_SAMPLES)), 1.0)
+
+
+def _leaves(p: Position, q: Position, keepouts: tuple[AOA, ...], sc: Scenario) -> bool:
+    (ar, ac), (br, bc) = centre_on_fire_grid(p, sc), centre_on_fire_grid(q, sc)
+    dr, dc = br - ar, bc - ac
+    d = [
+        min(segment_distance((ar + f * dr, ac + f * dc), *axis) for axis in keepouts)
+        for f in _FRACTIONS
+    ]
+    need = ESCAPE_SLOPE * (math.sqrt(dr * dr + dc * dc) / _ESCAPE_SAMPLES) * sc.cell_m - 1e-9
+    return all((d1 - d0) * sc.cell_m >= need for d0, d1 in itertools.pairwise(d))

@@ -7,6 +7,8 @@ so are joint moves that would put both drones in one cell.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sim.scenario import AirspaceSpec, Scenario
@@ -78,12 +80,17 @@ def distance_m(
 def segment_distance(
     point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]
 ) -> float:
-    """Distance from ``point`` to the segment ``a``-``b`` in the same 2-D units."""
-    p, a_, b_ = np.asarray(point, float), np.asarray(a, float), np.asarray(b, float)
-    ab = b_ - a_
-    denom = float(ab @ ab)
-    s = 0.0 if denom == 0.0 else float(np.clip((p - a_) @ ab / denom, 0.0, 1.0))
-    return float(np.linalg.norm(p - (a_ + s * ab)))
+    """Distance from ``point`` to the segment ``a``-``b`` in the same 2-D units.
+
+    Plain float arithmetic (no numpy on two-element vectors): the keep-out rules call this
+    millions of times a sweep."""
+    px, py = float(point[0]), float(point[1])
+    ax, ay = float(a[0]), float(a[1])
+    abx, aby = float(b[0]) - ax, float(b[1]) - ay
+    denom = abx * abx + aby * aby
+    s = 0.0 if denom == 0.0 else min(max(((px - ax) * abx + (py - ay) * aby) / denom, 0.0), 1.0)
+    dx, dy = px - (ax + s * abx), py - (ay + s * aby)
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def distance_to_aoa_m(
