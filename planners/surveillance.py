@@ -37,7 +37,8 @@ tree caches transitions), and keeps a drone hovering from being paid twice for o
 
 :class:`SurveillanceModel` is the generative model as the generic :class:`planners.mcts.MCTS`
 sees it; the planner runs the same search compiled (:mod:`planners.surveillance_uct`: the same
-iterations, draws and floats, over tables built from this model's methods).
+iterations, draws and floats, over tables built from this model's methods), under the hard
+rules too (their allowed joint moves become a table of the compiled search).
 
 The depth falls 3 -> 2 -> 1 when the time limit would leave fewer than ``min_visits``
 visits per root action: the iteration rate of the previous decisions predicts the
@@ -56,9 +57,10 @@ import numpy as np
 
 from planners import constants
 from planners.keepout import MoveRules
-from planners.mcts import MCTS, MCTSConfig
+from planners.mcts import MCTSConfig
 from planners.surveillance_uct import (
     CompiledSearch,
+    RuleTable,
     SearchResult,
     SearchTables,
     expected_capture,
@@ -198,7 +200,11 @@ class SurveillanceModel:
         self._origin = scenario.fire_origin
 
     def root(self, drones: tuple[Position, Position]) -> SurveillanceState:
-        return SurveillanceState(0, drones, np.zeros((0, 5)))
+        return self.at(0, drones)
+
+    def at(self, depth: int, drones: tuple[Position, Position]) -> SurveillanceState:
+        """The drones at ``depth`` with no pictures yet (all :meth:`actions` looks at)."""
+        return SurveillanceState(depth, drones, _NONE)
 
     def actions(self, state: SurveillanceState) -> np.ndarray:
         if state.depth >= len(self.values):
@@ -317,6 +323,7 @@ class SurveillancePlanner:
             tables, problem.values, tables.near_axes(problem.aoas, reached), problem.aoa_depth, cfg,
             (self.config.tau1, self.config.tau2, self.config.tau3),
             (spec.cell_m, spec.separation_m), drones, self.rng,
+            RuleTable.build(problem, tables, drones, cfg.depth),
         )
         chunk = cfg.iterations if cfg.time_limit_s is None else _CHUNK
         while search.iterations < cfg.iterations:
@@ -369,16 +376,8 @@ class SurveillancePlanner:
         )
         mcts_cfg = _with_depth(cfg.mcts, depth, self.clock() - start)
         searched = self.clock()
-        if rules is None:
-            info = self._search(problem, mcts_cfg, drones, searched)
-            action, iterations = _recommended(info.actions, info.visits, info.q), info.iterations
-        else:
-            # hard keep-outs or a held drone: the readable search, which honours the rules
-            # (the compiled one lists only the airspace's moves); the same draws, slower
-            action, found = MCTS(problem, mcts_cfg, self.rng, clock=self.clock).search(
-                problem.root(drones)
-            )
-            iterations = found.iterations
+        info = self._search(problem, mcts_cfg, drones, searched)
+        action, iterations = _recommended(info.actions, info.visits, info.q), info.iterations
         steps = max(1, iterations * depth)
         self._seconds_per_step = (self.clock() - searched) / steps
         return action, {

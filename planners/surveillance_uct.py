@@ -11,7 +11,11 @@ of Python per iteration. The model enters as tables built from its own methods:
   :func:`sim.airspace.valid_joint_actions`;
 - the pictures of each (cell, move) (:meth:`SurveillanceModel.pictures`), filled lazily for
   the cells a search can reach and kept across decisions;
-- per cell the approach penalty P_i and whether it lies within D_m of an axis of advance.
+- per cell the approach penalty P_i and whether it lies within D_m of an axis of advance;
+- under hard rules (:class:`planners.keepout.MoveRules`: an active keep-out, a held drone),
+  :class:`RuleTable`: for each depth the rules bind, the joint actions
+  :meth:`SurveillanceModel.actions` lists at every cell pair the search can reach there under
+  them (a bit mask of the 49), and which drones are held (their pictures are not counted).
 
 A node keeps its drones' cells; the path's pictures are rebuilt while descending, in the
 order of ``SurveillanceState.seen``, so every expected capture is the same sum. Random
@@ -32,7 +36,7 @@ from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
 from sim.pcg64 import integers, state_address
 
-__all__ = ["CompiledSearch", "SearchTables", "expected_capture"]
+__all__ = ["CompiledSearch", "RuleTable", "SearchTables", "expected_capture"]
 
 
 class SearchTables:
@@ -112,6 +116,55 @@ class SearchTables:
 
 
 @dataclass(frozen=True)
+class RuleTable:
+    """The hard rules of one decision as arrays: ``bound[d]`` says the rules list the joint
+    actions at depth d; those of cell pair (c1, c2) at depth d are the set bits of
+    ``masks[i]`` where ``keys[i] == (d * n + c1) * n + c2`` (n cells; ``keys`` sorted);
+    ``held[i]``: drone i is held and takes no pictures."""
+
+    bound: np.ndarray  # (depth,) bool
+    keys: np.ndarray  # (k,) int64, sorted
+    masks: np.ndarray  # (k,) int64, bit a set: joint action a allowed
+    held: np.ndarray  # (2,) bool
+
+    @classmethod
+    def none(cls, depth: int) -> RuleTable:
+        """No rule: at every depth the airspace's moves (``dest``), both drones' pictures."""
+        return cls(np.zeros(depth, np.bool_), np.zeros(0, np.int64), np.zeros(0, np.int64),
+                   np.zeros(2, np.bool_))
+
+    @classmethod
+    def build(
+        cls, model: Any, tables: SearchTables, drones: tuple[Position, Position], depth: int
+    ) -> RuleTable:
+        """The table of ``model``'s rules (a SurveillanceModel) for a search of ``depth`` from
+        ``drones``: its own ``actions`` at each pair reachable by the actions it allows."""
+        rules = model.rules
+        if rules is None:
+            return cls.none(depth)
+        bound = np.array([rules.binds(d) for d in range(depth)], dtype=np.bool_)
+        n = len(tables.coords)
+        last = int(np.flatnonzero(bound).max(initial=-1))
+        keys: dict[int, int] = {}
+        pairs = {drones}
+        for d in range(last + 1):
+            nxt: set[tuple[Position, Position]] = set()
+            for p1, p2 in pairs:
+                acts = model.actions(model.at(d, (p1, p2)))
+                if bound[d]:
+                    key = (d * n + tables.cell(p1)) * n + tables.cell(p2)
+                    keys[key] = sum(1 << int(a) for a in acts)
+                if d < last:
+                    nxt.update((move(p1, int(a) // N_MOVES), move(p2, int(a) % N_MOVES))
+                               for a in acts)
+            pairs = nxt
+        order = sorted(keys)
+        return cls(bound, np.array(order, dtype=np.int64),
+                   np.array([keys[k] for k in order], dtype=np.int64),
+                   np.array(model.held, dtype=np.bool_))
+
+
+@dataclass(frozen=True)
 class SearchResult:
     iterations: int
     depth: int
@@ -134,8 +187,10 @@ class CompiledSearch:
         separation: tuple[float, float],  # airspace cell_m, D_u
         drones: tuple[Position, Position],
         rng: np.random.Generator,
+        rules: RuleTable | None = None,
     ) -> None:
         self.tables = tables
+        self.rules = RuleTable.none(config.depth) if rules is None else rules
         self.values = np.ascontiguousarray(values, dtype=np.float64)
         self.near = near
         self.aoa_depth = -1 if aoa_depth is None else aoa_depth
@@ -158,12 +213,12 @@ class CompiledSearch:
         self.deepest = 0
 
     def run(self, k: int) -> None:
-        t, cfg = self.tables, self.config
+        t, cfg, ru = self.tables, self.config, self.rules
         deepest = _run(
             k, self.nodes, self.edge_i, self.edge_f, self.counts, self.values, t.dest, t.coords,
             t.pic_start, t.pic_count, t.windows, t.approach, self.near, self.aoa_depth,
             *self.weights, *self.separation, cfg.depth, cfg.discount, cfg.exploration,
-            self.state,
+            self.state, ru.bound, ru.keys, ru.masks, ru.held,
         )
         self.iterations += k
         self.deepest = max(self.deepest, int(deepest))
@@ -291,6 +346,33 @@ def _joint_actions(dest, c1, c2, out):
 
 
 @numba.njit(cache=True, nogil=True)
+def _listed(dest, bound, keys, masks, d, c1, c2, out):
+    """The joint actions at depth d: the rule table's where the rules bind at d, else
+    :func:`_joint_actions`'s."""
+    if d >= bound.shape[0] or not bound[d]:
+        return _joint_actions(dest, c1, c2, out)
+    n = dest.shape[0]
+    key = (d * n + c1) * n + c2
+    i = np.searchsorted(keys, key)
+    if i == keys.shape[0] or keys[i] != key:
+        raise ValueError("a cell pair the rule table does not list")
+    mask = masks[i]
+    k = 0
+    for a in range(49):
+        if (mask >> a) & 1:
+            out[k] = a
+            k += 1
+    return k
+
+
+@numba.njit(cache=True, nogil=True)
+def _pictures(pic_start, pic_count, held, c, m):
+    """(first window, count) of the pictures of move m from cell c; none for a held drone."""
+    k = c * 7 + m
+    return pic_start[k], 0 if held else pic_count[k]
+
+
+@numba.njit(cache=True, nogil=True)
 def _append(seen, n_seen, windows, start, count):
     for i in range(count):
         for j in range(5):
@@ -300,13 +382,12 @@ def _append(seen, n_seen, windows, start, count):
 
 @numba.njit(cache=True, nogil=True)
 def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count, windows,
-          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m):
+          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, held):
     """SurveillanceModel.step from depth d: (q1, q2, reward, n_seen), pictures appended."""
     m1, m2 = a // 7, a % 7
     q1, q2 = dest[c1, m1], dest[c2, m2]
-    k1, k2 = c1 * 7 + m1, c2 * 7 + m2
-    s1, n1 = pic_start[k1], pic_count[k1]
-    s2, n2 = pic_start[k2], pic_count[k2]
+    s1, n1 = _pictures(pic_start, pic_count, held[0], c1, m1)
+    s2, n2 = _pictures(pic_start, pic_count, held[1], c2, m2)
     observed = expected_capture(value, windows[s1:s1 + n1], seen[:n_seen])
     n_seen = _append(seen, n_seen, windows, s1, n1)
     observed += expected_capture(value, windows[s2:s2 + n2], seen[:n_seen])
@@ -326,7 +407,7 @@ def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count,
 @numba.njit(cache=False, nogil=True)
 def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_count, windows,
          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, depth, discount,
-         exploration, state):
+         exploration, state, bound, keys, masks, held):
     """k iterations of MCTS._simulate on the closed-loop tree; returns the deepest node depth."""
     n_values = values.shape[0]
     seen = np.empty((2 * depth * max(1, pic_count.max()), 5))  # the path's pictures
@@ -342,7 +423,8 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
         tail = 0.0
         for level in range(depth):
             if nodes[3, node] < 0:  # list the node's actions as edges
-                n_act = _joint_actions(dest, c1, c2, buf) if nodes[1, node] < n_values else 0
+                d = nodes[1, node]
+                n_act = _listed(dest, bound, keys, masks, d, c1, c2, buf) if d < n_values else 0
                 first = counts[1]
                 for i in range(n_act):
                     edge_i[0, first + i] = buf[i]
@@ -379,7 +461,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
                 q1, q2, reward, n_seen = _step(
                     values[level], level, c1, c2, a, seen, n_seen, dest, coords, pic_start,
                     pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3, cell_m,
-                    sep_m)
+                    sep_m, held)
                 edge_f[1, edge] = reward
                 child = counts[0]
                 counts[0] = child + 1
@@ -393,14 +475,14 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
                 weight = 1.0
                 r1, r2, d = q1, q2, level + 1
                 for _s in range(depth - level - 1):
-                    n_act = _joint_actions(dest, r1, r2, buf) if d < n_values else 0
+                    n_act = _listed(dest, bound, keys, masks, d, r1, r2, buf) if d < n_values else 0
                     if n_act == 0:
                         break
                     ra = buf[integers(state, n_act)]
                     r1, r2, reward, n_seen = _step(
                         values[d], d, r1, r2, ra, seen, n_seen, dest, coords, pic_start,
                         pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3,
-                        cell_m, sep_m)
+                        cell_m, sep_m, held)
                     tail += weight * reward
                     weight *= discount
                     d += 1
@@ -408,9 +490,10 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
                 break
             # a cached transition: the child's cells, this move's pictures added to the path
             m1, m2 = a // 7, a % 7
-            k1, k2 = c1 * 7 + m1, c2 * 7 + m2
-            n_seen = _append(seen, n_seen, windows, pic_start[k1], pic_count[k1])
-            n_seen = _append(seen, n_seen, windows, pic_start[k2], pic_count[k2])
+            s1, n1 = _pictures(pic_start, pic_count, held[0], c1, m1)
+            s2, n2 = _pictures(pic_start, pic_count, held[1], c2, m2)
+            n_seen = _append(seen, n_seen, windows, s1, n1)
+            n_seen = _append(seen, n_seen, windows, s2, n2)
             c1, c2 = nodes[4, child], nodes[5, child]
             node = child
         # back up the discounted return along the path

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,13 @@ from hypothesis import strategies as st
 
 from planners import make_controller
 from planners.keepout import ESCAPE_SLOPE, HOVER, MoveRules
-from planners.surveillance import SurveillanceConfig, SurveillanceModel, SurveillancePlanner
+from planners.mcts import MCTS
+from planners.surveillance import (
+    SurveillanceConfig,
+    SurveillanceModel,
+    SurveillancePlanner,
+    value_maps,
+)
 from sim.airspace import (
     distance_to_aoa_m,
     inside,
@@ -28,6 +35,9 @@ from sim.scenario import load_case
 from sim.world import World
 
 BAND = 35.0  # D_m 30 m + the default 5 m margin
+#: the default config with no time limit: a first decision that compiles under load still
+#: runs all its iterations
+UNTIMED = SurveillanceConfig(mcts=replace(SurveillanceConfig().mcts, time_limit_s=None))
 
 
 @pytest.fixture(scope="module")
@@ -117,13 +127,37 @@ def test_without_a_keepout_or_a_held_drone_the_planner_is_unchanged(scenario):
     decisions = []
     for kwargs in ({}, {"keepouts": [], "keepout_t": None, "held": (False, False)}):
         planner = SurveillancePlanner(
-            scenario, SurveillanceConfig(), generator(scenario.key, 0, "surveillance")
+            scenario, UNTIMED, generator(scenario.key, 0, "surveillance")
         )
         assert planner.rules_for(6, kwargs.get("keepouts", ()), None, (False, False)) is None
         action, info = planner.plan(belief, ((0, 0, 3), (0, 9, 3)), world.model.frozen(6), 6,
                                     **kwargs)  # fmt: skip
         decisions.append((action, info["surveillance_iterations"], info["surveillance_depth"]))
     assert decisions[0] == decisions[1]
+
+
+@pytest.mark.parametrize(
+    ("drones", "held"),
+    [(((5, 4, 3), (1, 8, 3)), (False, False)), (((2, 2, 3), (7, 7, 3)), (True, False))],
+)
+def test_under_a_keepout_the_planner_moves_as_mcts_over_its_model_does(scenario, drones, held):
+    """plan() searches compiled under the rules; MCTS over the same model is the reference."""
+    world = World.create(scenario, 0)
+    belief = initial_belief(scenario, world.fuel)
+    model, t = world.model.frozen(6), 6
+    planner = SurveillancePlanner(scenario, UNTIMED, np.random.default_rng(3))
+    action, info = planner.plan(belief, drones, model, t, [EAST_WEST], t + 2,
+                                keepouts=[EAST_WEST], keepout_t=t + 2, held=held)  # fmt: skip
+    rng = np.random.default_rng(3)
+    cfg = UNTIMED.mcts
+    values = value_maps(belief, model, t, cfg.depth, UNTIMED.reward, UNTIMED.belief_samples, rng)
+    rules_now = planner.rules_for(t, [EAST_WEST], t + 2, held)
+    assert rules_now is not None and rules_now.binds(0)
+    problem = SurveillanceModel(scenario, UNTIMED, values, [EAST_WEST], aoa_depth=2,
+                                rules=rules_now)  # fmt: skip
+    expected, found = MCTS(problem, cfg, rng).search(problem.root(drones))
+    assert action == expected and info["surveillance_iterations"] == found.iterations
+    assert planner.rng.random() == rng.random()  # the same draws
 
 
 class Watch(InProcessFleet):

@@ -1,4 +1,5 @@
-"""The compiled surveillance search is MCTS over SurveillanceModel, draw for draw."""
+"""The compiled surveillance search is MCTS over SurveillanceModel, draw for draw, with or
+without hard rules (keep-outs, held drones)."""
 
 from __future__ import annotations
 
@@ -7,15 +8,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planners.keepout import MoveRules
 from planners.mcts import MCTS, MCTSConfig
 from planners.surveillance import SurveillanceConfig, SurveillanceModel
 from planners.surveillance_uct import (
     CompiledSearch,
+    RuleTable,
     SearchTables,
     _joint_actions,
+    _listed,
     expected_capture,
 )
-from sim.airspace import valid_joint_actions
+from sim.airspace import distance_to_aoa_m, valid_joint_actions
 from sim.scenario import load_case
 
 SC = load_case(1, "moderate")
@@ -36,17 +40,17 @@ def _values(seed: int, depth: int) -> np.ndarray:
     return v
 
 
-def _both(drones, values, aoas=(), aoa_depth=None, iterations=300, seed=7):
+def _both(drones, values, aoas=(), aoa_depth=None, iterations=300, seed=7, rules=None):
     depth = len(values)
     cfg = MCTSConfig(iterations=iterations, time_limit_s=None, depth=depth)
-    model = SurveillanceModel(SC, CFG, values, aoas, aoa_depth=aoa_depth)
+    model = SurveillanceModel(SC, CFG, values, aoas, aoa_depth=aoa_depth, rules=rules)
     ref_rng = np.random.default_rng(seed)
     _, info = MCTS(model, cfg, ref_rng).search(model.root(drones))
     reached = TABLES.reach(drones, depth)
     rng = np.random.default_rng(seed)
     search = CompiledSearch(TABLES, values, TABLES.near_axes(model.aoas, reached), aoa_depth, cfg,
                             (CFG.tau1, CFG.tau2, CFG.tau3), (SPEC.cell_m, SPEC.separation_m),
-                            drones, rng)
+                            drones, rng, RuleTable.build(model, TABLES, drones, depth))
     search.run(iterations // 3)
     search.run(iterations - iterations // 3)  # in two chunks, as under a time limit
     return info, search.result(), ref_rng, rng
@@ -78,6 +82,77 @@ def test_the_compiled_search_has_the_root_statistics_and_draws_of_mcts(
     assert result.q.tolist() == info.q.tolist()  # bit for bit
     assert result.depth == info.depth and result.iterations == info.iterations
     assert rng.random() == ref_rng.random()  # the generator is left in the same state
+
+
+BAND = SPEC.keepout_m + CFG.keepout_margin_m
+EAST_WEST = ((54.5, -0.5), (54.5, 99.5))  # along airspace row 5's centres
+DIAGONAL = ((99.5, 9.5), (9.5, 99.5))  # 45 deg through airspace cell (5, 5)'s centre
+NORTH_SOUTH = ((-0.5, 44.5), (99.5, 44.5))  # along airspace column 4's centres
+
+
+def _rules(keepouts=(), until=0, held=(False, False)):
+    return MoveRules(SC, tuple(keepouts), until, BAND, held)
+
+
+RULED = [
+    # a keep-out binding the first move only; both drones clear of it, one beside it
+    pytest.param(((3, 2, 3), (8, 7, 3)), 3, _rules([EAST_WEST], 1), id="keepout-depth-1"),
+    # binding the first two moves, its axis flown (P_m) at the second
+    pytest.param(((2, 6, 2), (7, 2, 4)), 3, _rules([NORTH_SOUTH], 2), id="keepout-depth-2"),
+    # a drone on the axis that must leave it by the drop minute
+    pytest.param(((5, 4, 3), (1, 8, 3)), 3, _rules([EAST_WEST], 2), id="inside-must-leave"),
+    # a drone on a diagonal axis it cannot clear in two moves (the rules fall back)
+    pytest.param(((5, 5, 3), (0, 0, 3)), 3, _rules([DIAGONAL], 2), id="inside-cannot-clear"),
+    pytest.param(((4, 4, 3), (4, 6, 3)), 3, _rules(held=(False, True)), id="second-held"),
+    pytest.param(((4, 4, 3), (4, 6, 3)), 2, _rules(held=(True, False)), id="first-held"),
+    pytest.param(((4, 4, 3), (4, 5, 3)), 3, _rules(held=(True, True)), id="both-held"),
+    pytest.param(((5, 4, 3), (2, 2, 3)), 3, _rules([EAST_WEST], 2, (False, True)),
+                 id="keepout-and-held"),
+]
+
+
+@pytest.mark.parametrize(("drones", "depth", "rules"), RULED)
+def test_under_hard_rules_the_compiled_search_has_the_root_statistics_and_draws_of_mcts(
+    drones, depth, rules
+):
+    aoas = rules.keepouts
+    info, result, ref_rng, rng = _both(drones, _values(depth + 10, depth), aoas,
+                                       rules.until_depth or None, rules=rules)
+    assert result.actions.tolist() == info.actions.tolist()
+    assert result.visits.tolist() == info.visits.tolist()
+    assert result.q.tolist() == info.q.tolist()  # bit for bit
+    assert result.depth == info.depth and result.iterations == info.iterations
+    assert rng.random() == ref_rng.random()
+
+
+def test_the_rule_cases_put_the_rules_to_work():
+    """The cases above prune root moves, and one starts with a drone in the band."""
+    for drones, _depth, rules in (p.values for p in RULED):
+        assert rules.joint_actions(*drones, 0) != valid_joint_actions(*drones, SPEC)
+    inside = RULED[2].values
+    assert distance_to_aoa_m(inside[0][0], EAST_WEST, SC) < BAND
+
+
+@settings(max_examples=40, deadline=None)
+@given(positions, positions, st.integers(1, 3), st.booleans())
+def test_the_rule_table_lists_what_the_rules_allow_at_every_reachable_pair(p1, p2, until, held):
+    if p1 == p2:
+        return
+    rules = _rules([DIAGONAL], until, (held, False))
+    depth = 3
+    model = SurveillanceModel(SC, CFG, np.zeros((depth, *SC.shape)), rules=rules)
+    table = RuleTable.build(model, TABLES, (p1, p2), depth)
+    out = np.empty(49, dtype=np.int64)
+    frontier = {(p1, p2)}
+    for d in range(depth):
+        nxt = set()
+        for q1, q2 in frontier:
+            k = _listed(TABLES.dest, table.bound, table.keys, table.masks, d, TABLES.cell(q1),
+                        TABLES.cell(q2), out)
+            assert out[:k].tolist() == rules.joint_actions(q1, q2, d)
+            nxt |= {rules.after(q1, q2, a) for a in out[:k]}
+        frontier = nxt
+    assert table.held.tolist() == [held, False]
 
 
 def _capture_oracle(value, now, seen):
