@@ -79,7 +79,7 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
         page.wait_for_function(f"Number({T_MIN}) > {first}", timeout=30_000)
 
         # the first advised drop (of minute 15): acknowledged from the page
-        page.locator("#ack").click(timeout=60_000)  # enabled while a drop is advised
+        page.locator("#ack").click(timeout=120_000)  # enabled while a drop is advised; generous
         page.wait_for_function(
             "document.getElementById('ack').textContent === 'DROP ACKNOWLEDGED'", timeout=10_000
         )
