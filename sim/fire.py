@@ -26,9 +26,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from sim._allocator import keep_freed_memory
 from sim.pcg64 import NEXT_DOUBLE, state_address
 
 __all__ = ["FireState", "Suppression", "propagate", "step"]
+
+keep_freed_memory()  # a batch's arrays reuse the last minute's pages (see sim._allocator)
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,7 +93,7 @@ def _batched(
     if q.shape != (8, *burning.shape[1:]):
         raise ValueError(f"q has shape {q.shape}, expected (8, {burning.shape[1:]})")
     if suppression is None:
-        return single, burning, fuel, ignited, np.ones((1, 1, 1)), np.zeros((1, 1, 1), np.int16)
+        return single, burning, fuel, ignited, _NO_DELTA, _NO_BETA
     # one (H, W) map for every map of the batch stays (1, H, W): the kernels broadcast it
     delta = np.ascontiguousarray(suppression.delta, np.float64)
     beta = np.ascontiguousarray(suppression.beta, np.int16)
@@ -123,18 +126,45 @@ def step(
     then costs nothing outside the fire.
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
-    out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
-    has_delta = suppression is not None
     w = _NO_WIND if wind is None else np.ascontiguousarray(wind, dtype=np.float64)
-    n, cells, probs = _prepare(burning, fuel, q, w, wind is not None, int(alpha), delta,
-                               has_delta, out_b, out_f)
+    out_b, out_f, out_i, n, cells, probs = _prepare_step(
+        burning, fuel, ignited, q, w, wind is not None, int(alpha), delta, beta,
+        suppression is not None,
+    )
     _apply(n, cells, probs, rng.random(n), out_b, out_i)
-    if has_delta:
-        out_f = np.maximum(out_f - beta, 0).astype(np.int16)
     return _unbatched(single, out_b, out_f, out_i)
 
 
 _NO_WIND = np.ones(8)
+_NO_DELTA = np.ones((1, 1, 1))  # placeholders for a minute without drops: never read
+_NO_BETA = np.zeros((1, 1, 1), np.int16)
+
+
+@numba.njit(cache=True, nogil=True)
+def _prepare_step(burning, fuel, ignited, q, wind, has_wind, alpha, delta, beta, has_delta):
+    """:func:`step`'s deterministic half in one compiled call.
+
+    Returns the new (burning, fuel, ignited) maps, copies of the inputs with the burn-outs,
+    the fuel use and (in a drop minute) ``beta``'s removal written, and the cells to draw
+    for: (out_b, out_f, out_i, n, cells, probs), as :func:`_prepare` lists them.
+    """
+    out_b, out_f, out_i = burning.copy(), fuel.copy(), ignited.copy()
+    n, cells, probs = _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta,
+                               out_b, out_f)
+    if has_delta:
+        _remove_fuel(out_f, beta)
+    return out_b, out_f, out_i, n, cells, probs
+
+
+@numba.njit(cache=True, nogil=True)
+def _remove_fuel(fuel, beta):
+    """fuel = max(fuel - beta, 0) in place; a single beta map (1, H, W) serves every map."""
+    nmaps, rows, cols = fuel.shape
+    for b in range(nmaps):
+        db = b if beta.shape[0] > 1 else 0
+        for i in range(rows):
+            for j in range(cols):
+                fuel[b, i, j] = max(fuel[b, i, j] - beta[db, i, j], 0)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -164,17 +194,39 @@ def _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta, out_b, o
 
 @numba.njit(cache=True, nogil=True)
 def _bbox(burning, b):
-    """(rmin, rmax, cmin, cmax) of map ``b``'s burning cells; rmax = -1 when none burns."""
+    """(rmin, rmax, cmin, cmax) of map ``b``'s burning cells; rmax = -1 when none burns.
+
+    Rows are scanned from the top and from the bottom until one burns, and the columns
+    only over the rows between; each row's test is a branch-free OR over its cells' bytes.
+    """
     rows, cols = burning.shape[1], burning.shape[2]
-    rmin, rmax, cmin, cmax = rows, -1, cols, -1
-    for i in range(rows):
+    cells = burning[b].view(np.uint8)
+    rmin = 0
+    while rmin < rows and not _row_burns(cells, rmin, cols):
+        rmin += 1
+    if rmin == rows:
+        return rows, -1, cols, -1
+    rmax = rows - 1
+    while not _row_burns(cells, rmax, cols):
+        rmax -= 1
+    burns = np.zeros(cols, np.uint8)
+    for i in range(rmin, rmax + 1):
         for j in range(cols):
-            if burning[b, i, j]:
-                rmin = min(rmin, i)
-                rmax = max(rmax, i)
-                cmin = min(cmin, j)
-                cmax = max(cmax, j)
+            burns[j] |= cells[i, j]
+    cmin, cmax = 0, cols - 1
+    while not burns[cmin]:
+        cmin += 1
+    while not burns[cmax]:
+        cmax -= 1
     return rmin, rmax, cmin, cmax
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_burns(cells, i, cols):
+    burns = np.uint8(0)
+    for j in range(cols):
+        burns |= cells[i, j]
+    return burns != 0
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -319,6 +371,6 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
                 u[c] = NEXT_DOUBLE(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)
         if first:
-            out_f = np.maximum(out_f - beta, 0).astype(np.int16)
+            _remove_fuel(out_f, beta)
         b, f, ig = out_b, out_f, out_i
     return b, f, ig

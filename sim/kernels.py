@@ -61,12 +61,20 @@ def _spread_directions() -> np.ndarray:
 _SPREAD = _spread_directions()
 
 
-def wind_factors(direction_from_deg: float, speed_mps: float, c1: float, c2: float) -> np.ndarray:
-    """w per direction (8,) for a uniform wind."""
-    to = np.deg2rad(direction_from_deg + 180.0)
-    wind = np.array([np.sin(to), np.cos(to)])  # (east, north) unit vector it blows toward
-    cos_theta = _SPREAD @ wind
-    return np.exp(c1 * speed_mps) * np.exp(c2 * speed_mps * (cos_theta - 1.0))
+def wind_factors(
+    direction_from_deg: float | np.ndarray, speed_mps: float | np.ndarray, c1: float, c2: float
+) -> np.ndarray:
+    """w per direction for a uniform wind: (8,) for one wind, (n, 8) for arrays of n winds.
+
+    A series of winds costs one numpy pass instead of one per wind, with the same floats:
+    ``cos theta`` is one matrix-vector product per wind, as for a single wind (numpy's
+    batched matmul; the products' rounding depends on it, and the tests pin it).
+    """
+    to = np.deg2rad(np.asarray(direction_from_deg, dtype=np.float64) + 180.0)
+    wind = np.stack([np.sin(to), np.cos(to)], axis=-1)  # (east, north) unit vector it blows toward
+    cos_theta = (_SPREAD @ wind[..., None])[..., 0]
+    speed = np.asarray(speed_mps, dtype=np.float64)[..., None]
+    return np.exp(c1 * speed) * np.exp(c2 * speed * (cos_theta - 1.0))
 
 
 def survival(static: np.ndarray, wind: np.ndarray) -> np.ndarray:

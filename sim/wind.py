@@ -21,8 +21,12 @@ class WindSeries:
     direction_from_deg: np.ndarray
     speed_mps: np.ndarray
 
+    def index(self, t: int) -> int:
+        """The row of minute ``t``: before 0 the first, after the last minute the last."""
+        return min(max(t, 0), len(self.speed_mps) - 1)
+
     def at(self, t: int) -> tuple[float, float]:
-        i = min(max(t, 0), len(self.speed_mps) - 1)
+        i = self.index(t)
         return float(self.direction_from_deg[i]), float(self.speed_mps[i])
 
 

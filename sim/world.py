@@ -25,8 +25,10 @@ class FireModel:
     ``frozen_at`` fixes the wind at one minute for every step (a planner knows the wind
     now, not the wind to come). :meth:`step` hands the kernel the static factors and the
     minute's 8 wind factors, so the kernel forms 1 - p only at the cells it visits (the wind
-    changes every minute); :meth:`q`, the full survival kernels (for the suppression
-    planner's windows), is cached per distinct wind.
+    changes every minute). The wind factors of every minute of the series are computed
+    at once when the model is built (one numpy pass, the same floats as one wind at a time);
+    :meth:`q`, the full survival kernels (for the suppression planner's windows), is cached
+    per distinct wind.
     """
 
     def __init__(self, scenario: Scenario, wind: WindSeries, frozen_at: int | None = None):
@@ -35,7 +37,12 @@ class FireModel:
         self.frozen_at = frozen_at
         self._static = kernels.static_factors(scenario)
         self._cache: dict[tuple[float, float], np.ndarray] = {}
-        self._winds: dict[tuple[float, float], np.ndarray] = {}
+        f = scenario.fire
+        self._wind_factors = kernels.wind_factors(
+            wind.direction_from_deg, wind.speed_mps * scenario.spread.wind_factor,
+            f.wind_c1, f.wind_c2,
+        )  # (minutes + 1, 8): row wind.index(t) is minute t's
+        self._wind_factors.setflags(write=False)
 
     def frozen(self, t: int) -> FireModel:
         """The same model with the wind of minute ``t`` for ever after (shares the cache)."""
@@ -44,18 +51,8 @@ class FireModel:
         return other
 
     def wind_factors(self, t: int) -> np.ndarray:
-        """w per direction (8,) for minute ``t`` (cached per distinct wind)."""
-        key = self.wind.at(t if self.frozen_at is None else self.frozen_at)
-        w = self._winds.get(key)
-        if w is None:
-            f = self.scenario.fire
-            w = kernels.wind_factors(
-                key[0], key[1] * self.scenario.spread.wind_factor, f.wind_c1, f.wind_c2
-            )
-            if len(self._winds) > 4096:
-                self._winds.clear()
-            self._winds[key] = w
-        return w
+        """w per direction (8,) for minute ``t`` (a row of the table built with the model)."""
+        return self._wind_factors[self.wind.index(t if self.frozen_at is None else self.frozen_at)]
 
     def q(self, t: int) -> np.ndarray:
         """Survival kernels 1 - p(x, x'), (8, H, W), for minute ``t``."""
