@@ -20,6 +20,7 @@ benchmark alternated call by call and reported that figure.
 
 from __future__ import annotations
 
+import resource
 import statistics
 import time
 
@@ -90,7 +91,10 @@ def run(quick: bool = False) -> list[Result]:
     results = []
     for batch, name in ((1, "fire_step_b1"), (64, "fire_step_b64")):
         inner_b = max(2, inner // batch * 4) if batch > 1 else inner
+        faults = _page_faults()
         samples, extra = _per_map_step(ours, states, batch, runs, inner_b)
+        calls = len(states) * (runs * inner_b + 1)
+        extra["page_faults_per_step"] = (_page_faults() - faults) / calls
         ref, ref_extra = _per_map_step(
             reference, states, batch, max(3, runs // 2), max(2, inner_b // 8)
         )
@@ -157,6 +161,11 @@ def _world_minute(quick: bool) -> Result:
                   extra={**by_t, "minutes": 120, "median_cpu_us": cpu_us,
                          "after_reference_us": cold_us, "wind_table_us_per_minute": table_us,
                          "note": note})
+
+
+def _page_faults() -> int:
+    """Minor page faults of this process so far (what re-mapping freed memory costs)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 
 
 def _oracle_us(state: FireState, q: np.ndarray) -> float:
