@@ -48,8 +48,9 @@ from gcs_bridge.mavlink import (
     Message,
     StationConfig,
     TransferConfig,
-    upload_and_verify,
 )
+from gcs_bridge.mavlink.flows import Flow, run_flows
+from gcs_bridge.mavlink.plans import verify_flow
 from mission import MissionItem, MissionType, waypoint_mission
 from mission.wire import mavlink
 from sim.airspace import Position, distance_to_aoa_m, move, split_joint
@@ -208,13 +209,15 @@ class MavlinkFleet:
     # -- taking off ----------------------------------------------------------------------------
     def start(self) -> None:
         """Find both vehicles, check them, put up the operating-area fence, take off, fly to
-        the start cells. :class:`VehicleError` if a vehicle cannot take part."""
+        the start cells (both vehicles at once). :class:`VehicleError` if a vehicle cannot
+        take part."""
         self._discover()
-        self._upload_fence(())
-        for drone, cell in zip(self.drones, self.scenario.airspace.drone_start, strict=True):
-            if not self._upload_mission(drone, cell):  # type: ignore[arg-type]
+        starts = dict(enumerate(self.scenario.airspace.drone_start))
+        verified = self._uploads((), starts)  # type: ignore[arg-type]
+        for drone in self.drones:
+            if not verified.get(drone.index):
                 raise VehicleError(f"{drone.url}: the start mission was refused")
-            self._take_off(drone, self.scenario.airspace.altitude_m(cell[2]))
+        self._take_off([self.scenario.airspace.altitude_m(c[2]) for c in starts.values()])
         if not self._wait(self._all_reached, 60.0 + self.config.sim_to_wall(180.0)):
             late = [d.url for d in self.drones if not self._reached(d)]
             raise VehicleError(f"{', '.join(late)}: did not reach the start cell")
@@ -286,40 +289,88 @@ class MavlinkFleet:
             params = (1.0, float(number))
         return self.station.command(drone.sysid, mavlink.MAV_CMD_DO_SET_MODE, params).ok
 
-    def _take_off(self, drone: Drone, alt_agl: float) -> None:
-        pos = self.station.telemetry.position(drone.sysid)
-        airborne = pos is not None and pos.relative_alt_m > 1.0
-        if not airborne:
+    def _take_off(self, alts_agl: list[float]) -> None:
+        """Arm and take off every drone still on the ground (to ``alts_agl[drone.index]``),
+        wait until all have climbed, then AUTO."""
+        climbing = {}
+        for drone in self.drones:
+            pos = self.station.telemetry.position(drone.sysid)
+            if pos is not None and pos.relative_alt_m > 1.0:
+                continue  # airborne already
             if not self._mode(drone, FlightMode.GUIDED):
                 raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused GUIDED mode")
             arm = self.station.command(drone.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1,))
             if not arm.ok:
                 raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused to arm")
+            alt_agl = alts_agl[drone.index]
             alt = alt_agl + (drone.home[2] if drone.flavour == "px4" else 0.0)
             takeoff = self.station.command(
                 drone.sysid, mavlink.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, float("nan"), 0, 0, alt)
             )
             if not takeoff.ok:
                 raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused to take off")
+            climbing[drone.sysid] = alt_agl
 
-            def climbed() -> bool:
-                p = self.station.telemetry.position(drone.sysid)
-                return p is not None and p.relative_alt_m > alt_agl - 1.0
+        def climbed(sysid: int) -> bool:
+            p = self.station.telemetry.position(sysid)
+            return p is not None and p.relative_alt_m > climbing[sysid] - 1.0
 
-            if not self._wait(climbed, 30.0 + self.config.sim_to_wall(120.0)):
-                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} did not climb")
-        if not self._mode(drone, FlightMode.AUTO):
-            raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused AUTO mode")
+        if not self._wait(
+            lambda: all(climbed(s) for s in climbing), 30.0 + self.config.sim_to_wall(120.0)
+        ):
+            low = [d for d in self.drones if d.sysid in climbing and not climbed(d.sysid)]
+            raise VehicleError(f"{low[0].url}: vehicle {low[0].sysid} did not climb")
+        for drone in self.drones:
+            if not self._mode(drone, FlightMode.AUTO):
+                raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused AUTO mode")
 
     # -- uploads -------------------------------------------------------------------------------
-    def _verified(self, drone: Drone, items: list[MissionItem], kind: MissionType) -> bool:
+    def _uploads(
+        self, fence: tuple[AOA, ...] | None, cells: dict[int, Position]
+    ) -> dict[int, bool]:
+        """The fence around ``fence``'s axes (None: unchanged) on every live vehicle, then the
+        mission to ``cells[drone.index]`` for the drones given one: each vehicle's uploads one
+        after the other, the vehicles' side by side. Whether each drone's mission was
+        verified, by drone index."""
+        items = None if fence is None else self.where.fence(fence).to_items()
+        drones = [d for d in self.drones if d.live and (items is not None or d.index in cells)]
+        flows = [self._drone_uploads(d, items, cells.get(d.index)) for d in drones]
+        results = run_flows(self.station, flows)
+        if fence is not None:
+            self.fence_axes = fence
+        return {d.index: ok for d, ok in zip(drones, results, strict=True)}
+
+    def _drone_uploads(
+        self, drone: Drone, fence: list[MissionItem] | None, cell: Position | None
+    ) -> Flow[bool]:
+        """One vehicle's fence (if given) and mission (if given); whether the mission was."""
+        if fence is not None and (yield from self._verified(drone, fence, MissionType.FENCE)):
+            self.counters.fences_uploaded += 1
+        if cell is None:
+            return True
+        lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
+        items = waypoint_mission(
+            [(lat, lon, agl)],
+            flavour=drone.flavour,  # type: ignore[arg-type]
+            home=drone.home,
+            acceptance_radius_m=self.config.acceptance_radius_m,
+            hold_s=self.config.hold_s,
+        )
+        if not (yield from self._verified(drone, items, MissionType.MISSION)):
+            return False
+        self.counters.missions_uploaded += 1
+        drone.target = cell
+        drone.mission_ok_at = self.clock()
+        return True
+
+    def _verified(self, drone: Drone, items: list[MissionItem], kind: MissionType) -> Flow[bool]:
         """Upload and verify, retried; False (and the timeline told) if every attempt failed."""
         what = "mission" if kind == MissionType.MISSION else "fence"
         attempts = self.config.upload_attempts
         for attempt in range(1, attempts + 1):
             if not drone.live:
                 return False
-            result = upload_and_verify(self.station, drone.sysid, items, kind)
+            result = yield from verify_flow(self.station, drone.sysid, items, kind)
             self.counters.transfer_retries += result.upload.retries + (
                 result.download.retries if result.download is not None else 0
             )
@@ -335,41 +386,18 @@ class MavlinkFleet:
         self.events.append(f"vehicle {drone.sysid} keeps its last {what}")
         return False
 
-    def _upload_fence(self, axes: tuple[AOA, ...]) -> None:
-        items = self.where.fence(axes).to_items()
-        for drone in self.drones:
-            if drone.live and self._verified(drone, items, MissionType.FENCE):
-                self.counters.fences_uploaded += 1
-        self.fence_axes = axes
-
-    def _upload_mission(self, drone: Drone, cell: Position) -> bool:
-        lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
-        items = waypoint_mission(
-            [(lat, lon, agl)],
-            flavour=drone.flavour,  # type: ignore[arg-type]
-            home=drone.home,
-            acceptance_radius_m=self.config.acceptance_radius_m,
-            hold_s=self.config.hold_s,
-        )
-        if not self._verified(drone, items, MissionType.MISSION):
-            return False
-        self.counters.missions_uploaded += 1
-        drone.target = cell
-        drone.mission_ok_at = self.clock()
-        return True
-
     # -- the Fleet protocol --------------------------------------------------------------------
     def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None:
         self._count_incursions()
         self.t = t
-        if keepouts != self.fence_axes:
-            self._upload_fence(keepouts)
+        cells = {}
         if moves is not None:
             for drone, m in zip(self.drones, split_joint(moves), strict=True):
                 if drone.live and drone.cell is not None:
                     cell = move(drone.cell, m)
                     if cell != drone.target:
-                        self._upload_mission(drone, cell)
+                        cells[drone.index] = cell
+        self._uploads(keepouts if keepouts != self.fence_axes else None, cells)
         self._flight_started = self.clock()
 
     def arrive(self, t: int) -> FleetFix | None:

@@ -17,11 +17,12 @@ import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from gcs_bridge.mavlink.flows import Flow, run_flows
 from gcs_bridge.mavlink.station import GroundStation
 from gcs_bridge.mavlink.transfer import Result, TransferOutcome
 from mission.items import Frame, MissionItem, MissionType
 
-__all__ = ["VerifiedUpload", "compare_items", "upload_and_verify"]
+__all__ = ["VerifiedUpload", "compare_items", "upload_and_verify", "verify_flow"]
 
 _F32 = struct.Struct("<f")
 _FLOAT_TWIN = {
@@ -96,20 +97,34 @@ def upload_and_verify(
 
     ``ignore_home`` defaults to whether the vehicle is an ArduPilot (known from its heartbeat).
     """
+    return run_flows(station, [verify_flow(station, sysid, items, mission_type, ignore_home)])[0]
+
+
+def verify_flow(
+    station: GroundStation,
+    sysid: int,
+    items: Sequence[MissionItem],
+    mission_type: MissionType,
+    ignore_home: bool | None = None,
+) -> Flow[VerifiedUpload]:
+    """:func:`upload_and_verify` as a :mod:`~gcs_bridge.mavlink.flows` flow, to run beside
+    the flows of other vehicles (:func:`~gcs_bridge.mavlink.flows.run_flows`)."""
     start = station.clock.now()
     mission_type = MissionType(mission_type)
     if ignore_home is None:
         info = station.telemetry.vehicle(sysid)
         ignore_home = info is not None and info.is_ardupilot
-    sent = (
-        station.upload(sysid, items, mission_type) if items else station.clear(sysid, mission_type)
+    sent: TransferOutcome = yield (
+        station.upload_op(sysid, items, mission_type)
+        if items
+        else station.clear_op(sysid, mission_type)
     )
     ack_lost = sent.result is Result.TIMEOUT and sent.all_items_sent
     if not sent.ok and not ack_lost:
         return VerifiedUpload(
             sent.result, mission_type, sent, None, (), station.clock.now() - start
         )
-    back = station.download(sysid, mission_type)
+    back: TransferOutcome = yield station.download_op(sysid, mission_type)
     if not back.ok:
         return VerifiedUpload(
             back.result, mission_type, sent, back, (), station.clock.now() - start

@@ -181,22 +181,28 @@ class GroundStation:
     def upload(
         self, sysid: int, items: Sequence[MissionItem], mission_type: MissionType
     ) -> TransferOutcome:
-        return self.run(
-            Upload(items, mission_type, *self.endpoints(sysid), self.config.transfer,
-                   rtt=self.round_trip(sysid))
-        )  # fmt: skip
+        return self.run(self.upload_op(sysid, items, mission_type))
 
     def download(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(
-            Download(mission_type, *self.endpoints(sysid), self.config.transfer,
-                     rtt=self.round_trip(sysid))
-        )  # fmt: skip
+        return self.run(self.download_op(sysid, mission_type))
 
     def clear(self, sysid: int, mission_type: MissionType) -> TransferOutcome:
-        return self.run(
-            Clear(mission_type, *self.endpoints(sysid), self.config.transfer,
-                  rtt=self.round_trip(sysid))
-        )  # fmt: skip
+        return self.run(self.clear_op(sysid, mission_type))
+
+    # -- the operations, not started (to run beside others: ``start``, ``flows``) -----
+    def upload_op(
+        self, sysid: int, items: Sequence[MissionItem], mission_type: MissionType
+    ) -> Upload:
+        return Upload(items, mission_type, *self.endpoints(sysid), self.config.transfer,
+                      rtt=self.round_trip(sysid))  # fmt: skip
+
+    def download_op(self, sysid: int, mission_type: MissionType) -> Download:
+        return Download(mission_type, *self.endpoints(sysid), self.config.transfer,
+                        rtt=self.round_trip(sysid))  # fmt: skip
+
+    def clear_op(self, sysid: int, mission_type: MissionType) -> Clear:
+        return Clear(mission_type, *self.endpoints(sysid), self.config.transfer,
+                     rtt=self.round_trip(sysid))  # fmt: skip
 
     def command(
         self, sysid: int, command: int, params: Sequence[float] = (), frame: int | None = None

@@ -5,7 +5,13 @@ time in sub-steps, check the ground-station heartbeat, run the transfers' timers
 the telemetry that is due. :meth:`Autopilot.run` is event-driven: it ticks when a frame
 arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as
 fast as the link carries frames (a ground station is measured, not the vehicle's clock);
-flight is integrated at least ``loop_hz`` times a second while armed.
+flight is integrated at least ``loop_hz`` times a second while armed and moving.
+
+A vehicle at rest (armed, hovering or holding where it is: an integration step that left its
+state, attitude and mission exactly as they were, with no fence breach) does no integration
+work: its simulated time advances, and it wakes for the next frame other than a heartbeat,
+the end of its mission hold, the ground-station failsafe's timeout or its telemetry, which
+it sends from where it is (the same messages at the same rates: nothing moves).
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ class Autopilot:
         self.params = ParamStore(dict(config.params))
         self.frame = LocalFrame(*config.home)
         self.state = State(np.zeros(3), np.zeros(3))
+        self._geodetic: tuple[State | None, tuple[float, float, float]] = (None, (0.0, 0.0, 0.0))
         self.armed = False
         self.mode = FlightMode.STABILIZE if config.flavour == "ardupilot" else FlightMode.LOITER
         self.goal = np.zeros(3)
@@ -57,6 +64,8 @@ class Autopilot:
         self.failsafe = False
         self.last_gcs_heartbeat: float | None = None
         self.sim_time = 0.0
+        self.resting = False
+        """At rest: integrating would change nothing until input or the mission hold ends."""
         self._last_tick = clock.now()
         self.streams = Streams(clock.now(), telemetry.BUILDERS)
         self.track: list[tuple[float, float, float]] | None = None
@@ -71,8 +80,11 @@ class Autopilot:
         return int(self.sim_time * 1000) & 0xFFFFFFFF
 
     def geodetic(self) -> tuple[float, float, float]:
-        lat, lon, alt = self.frame.to_geodetic(*self.state.pos)
-        return float(lat), float(lon), float(alt)
+        """Where the vehicle is (lat, lon deg, alt AMSL m); converted once per state."""
+        if self._geodetic[0] is not self.state:
+            lat, lon, alt = self.frame.to_geodetic(*self.state.pos)
+            self._geodetic = self.state, (float(lat), float(lon), float(alt))
+        return self._geodetic[1]
 
     def landed_state(self) -> int:
         if self.state.pos[2] < 0.05 and not (self.armed and self.goal[2] > 0.05):
@@ -181,9 +193,12 @@ class Autopilot:
         elapsed = max(now - self._last_tick, 0.0)
         self._last_tick = now
         sim_dt = elapsed * self.config.speedup
-        n = max(1, math.ceil(sim_dt / self.config.max_substep_s)) if sim_dt > 0 else 0
-        for _ in range(n):
-            self._fly(sim_dt / n)
+        if self._rests_through(sim_dt):
+            self.sim_time += sim_dt
+        else:
+            n = max(1, math.ceil(sim_dt / self.config.max_substep_s)) if sim_dt > 0 else 0
+            for _ in range(n):
+                self._fly(sim_dt / n)
         self._check_failsafe(now)
         self.server.tick()
         self._send_events()
@@ -200,6 +215,7 @@ class Autopilot:
                 self.last_gcs_heartbeat = self.clock.now()
                 self.failsafe = False
             return
+        self.resting = False  # a command or a transfer may change anything
         if self.server.handle(msg):
             return
         commands.handle(self, msg)
@@ -210,6 +226,7 @@ class Autopilot:
         flying = self.armed and self.landed_state() != mavlink.MAV_LANDED_STATE_ON_GROUND
         if flying and now - self.last_gcs_heartbeat > self.params["FS_GCS_TIMEOUT"]:
             self.failsafe = True
+            self.resting = False
             if self.mode not in (FlightMode.RTL, FlightMode.LAND):
                 self.set_mode(FlightMode.RTL)
             self.statustext(mavlink.MAV_SEVERITY_CRITICAL, "GCS failsafe: RTL")
@@ -244,10 +261,21 @@ class Autopilot:
     def _on_ground(self) -> bool:
         return self.state.pos[2] < 0.05
 
+    def _rests_through(self, sim_dt: float) -> bool:
+        """Whether the vehicle stays at rest for the next ``sim_dt`` simulated seconds (its
+        mission hold, if any, does not end in them)."""
+        if not self.resting:
+            return False
+        hold = self.nav.hold_until if self.mode == FlightMode.AUTO else None
+        return hold is None or self.sim_time + sim_dt < hold
+
     def _fly(self, dt: float) -> None:
         self.sim_time += dt
+        self.resting = False
         if not self.armed:
             return
+        before = self.state
+        attitude = (self.roll, self.pitch, self.yaw)
         goal = self._mode_goal()
         if self.mode in (FlightMode.AUTO, FlightMode.RTL, FlightMode.LAND):
             self.goal = goal
@@ -268,6 +296,15 @@ class Autopilot:
             self.track.append(self.geodetic())
         if self.mode in (FlightMode.LAND, FlightMode.RTL) and self._on_ground() and goal[2] <= 0.0:
             self.disarm()
+        self.resting = (
+            self.armed
+            and breach == BREACH_NONE
+            and not self.nav.events
+            and attitude == (self.roll, self.pitch, self.yaw)
+            and not before.vel.any()
+            and not new.vel.any()
+            and np.array_equal(before.pos, new.pos)
+        )
 
     def _route_target(self, goal: np.ndarray) -> np.ndarray:
         """The next point towards ``goal``, around fences when OA_TYPE asks for it."""
@@ -310,14 +347,23 @@ class Autopilot:
     # -- running -------------------------------------------------------------------------
     def next_due(self) -> float:
         """Clock time of the next thing to do without input: telemetry, a transfer timer,
-        a delayed frame, or (armed) the next flight tick."""
+        a delayed frame, or (armed) the next flight tick; at rest, instead of the tick, the end
+        of the mission hold and the ground-station failsafe's timeout."""
         now = self.clock.now()
         due = [self.streams.next_time(now)]
         for timer in (self.server.next_due(), self.link.next_due()):
             if timer is not None:
                 due.append(timer)
-        if self.armed:
+        if self.armed and not self.resting:
             due.append(self._last_tick + 1.0 / self.config.loop_hz)
+        elif self.resting:
+            hold = self.nav.hold_until if self.mode == FlightMode.AUTO else None
+            if hold is not None:
+                due.append(self._last_tick + (hold - self.sim_time) / self.config.speedup)
+            if self.params["FS_GCS_ENABLE"] >= 1 and self.last_gcs_heartbeat is not None:
+                failsafe = self.last_gcs_heartbeat + self.params["FS_GCS_TIMEOUT"]
+                if failsafe > now:  # (passed and not triggered: on the ground or triggered)
+                    due.append(failsafe)
         return min(due)
 
     def run(self, stop: threading.Event, *, idle_s: float = 0.1) -> None:
