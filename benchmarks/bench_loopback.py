@@ -5,12 +5,16 @@ uncertainty surveillance, LDM, the paper's budgets, seed 0, up to 120 minutes) w
 spawned vehicles on UDP loopback at the default speed-up, against the same run with
 ``--no-mavlink`` measured in the same process (the reference); the goal is at most 1.5
 times the direct run. The extras say where the difference goes: the time spent waiting for
-the drones to reach their cells, in verified mission and fence uploads, in taking off, and
-deciding while the ground station pumps, and the MAVLink counters. ``--quick``: 30 minutes.
+the drones to reach their cells, in verified mission and fence uploads (both vehicles' at
+once), in taking off, and deciding while the ground station pumps; the CPU seconds of the
+run's own process (both runs) and of the vehicle processes; the MAVLink counters and the
+machine's load average. ``--quick``: 30 minutes.
 """
 
 from __future__ import annotations
 
+import os
+import resource
 import statistics
 import tempfile
 import time
@@ -29,8 +33,7 @@ from sim.scenario import load_case
 PARTS = {
     "start": "take_off_s",
     "_lockstep": "waiting_for_the_drones_s",
-    "_upload_mission": "mission_uploads_s",
-    "_upload_fence": "fence_uploads_s",
+    "_uploads": "uploads_s",
     "while_pumping": "deciding_s",
 }
 
@@ -62,6 +65,7 @@ def _one(mavlink: bool, minutes: int, spent: Counter[str]) -> tuple[float, dict[
     )
     undo = _timed(spent) if mavlink else (lambda: None)
     with tempfile.TemporaryDirectory() as tmp:
+        cpu, children = time.process_time(), _children_cpu()
         start = time.perf_counter()
         try:
             result, writer = run_loop(
@@ -71,7 +75,14 @@ def _one(mavlink: bool, minutes: int, spent: Counter[str]) -> tuple[float, dict[
         finally:
             undo()
         wall = time.perf_counter() - start
+        spent["cpu_s"] += time.process_time() - cpu
+        spent["vehicles_cpu_s"] += _children_cpu() - children  # stopped and waited for
     return wall, {**result.summary, "mavlink": writer.extra.get("mavlink")}
+
+
+def _children_cpu() -> float:
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
 
 
 def run(quick: bool = False) -> list[Result]:
@@ -79,12 +90,15 @@ def run(quick: bool = False) -> list[Result]:
     runs = 1 if quick else 2
     direct, loop, summaries = [], [], []
     spent: Counter[str] = Counter()
+    direct_spent: Counter[str] = Counter()
+    load = [os.getloadavg()[0]]
     for _ in range(runs):
-        wall, _ = _one(False, minutes, Counter())
+        wall, _ = _one(False, minutes, direct_spent)
         direct.append(wall)
         wall, summary = _one(True, minutes, spent)
         loop.append(wall)
         summaries.append(summary)
+        load.append(os.getloadavg()[0])
     reference = statistics.median(direct)
     last = summaries[-1]
     mav = last["mavlink"] or {}
@@ -100,6 +114,8 @@ def run(quick: bool = False) -> list[Result]:
                 "minutes": last["minutes"],
                 "speedup": DEFAULT_SPEEDUP,
                 "per_run": {k: round(v / runs, 3) for k, v in spent.items()},
+                "direct_cpu_s": round(direct_spent["cpu_s"] / runs, 3),
+                "load_average_1min": [round(x, 2) for x in load],
                 "missions_uploaded": mav.get("missions_uploaded"),
                 "fences_uploaded": mav.get("fences_uploaded"),
                 "lockstep_timeouts": mav.get("lockstep_timeouts"),

@@ -11,7 +11,8 @@ A vehicle at rest (armed, hovering or holding where it is: an integration step t
 state, attitude and mission exactly as they were, with no fence breach) does no integration
 work: its simulated time advances, and it wakes for the next frame other than a heartbeat,
 the end of its mission hold, the ground-station failsafe's timeout or its telemetry, which
-it sends from where it is (the same messages at the same rates: nothing moves).
+it sends from where it is (the same messages at the same rates: nothing moves). Mission
+transfers wake it only when a plan is committed (or the current item set).
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ class Autopilot:
         self.track: list[tuple[float, float, float]] | None = None
         self.server = MissionServer(
             config.sysid, config.compid, link.send, clock, config.mission,
-            on_plan=self._on_plan, on_set_current=self.nav.set_current,
+            on_plan=self._on_plan, on_set_current=self._set_current,
         )  # fmt: skip
         self.on_params_changed()
 
@@ -167,7 +168,12 @@ class Autopilot:
         self.link.send(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))
 
     # -- plans and parameters --------------------------------------------------------------
+    def _set_current(self, seq: int) -> bool:
+        self.resting = False
+        return self.nav.set_current(seq)
+
     def _on_plan(self, mission_type: MissionType, items: tuple[MissionItem, ...]) -> None:
+        self.resting = False
         if mission_type == MissionType.MISSION:
             self.nav.set_items(items)
             if self.mode == FlightMode.AUTO and len(items) <= self.nav.first_item:
@@ -215,9 +221,9 @@ class Autopilot:
                 self.last_gcs_heartbeat = self.clock.now()
                 self.failsafe = False
             return
-        self.resting = False  # a command or a transfer may change anything
-        if self.server.handle(msg):
+        if self.server.handle(msg):  # wakes the vehicle only by a new plan or current item
             return
+        self.resting = False  # a command may change anything
         commands.handle(self, msg)
 
     def _check_failsafe(self, now: float) -> None:

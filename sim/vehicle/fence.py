@@ -6,6 +6,12 @@ cuts a step of motion short where it would come within ``stop_m`` of an exclusio
 of the inside edge of an inclusion polygon, or of the maximum altitude, and says which limit
 stopped it; the vehicle then brakes and holds there. Inside the stopping band a step is
 allowed only if it does not get closer. The vehicle must stay inside every inclusion polygon.
+
+Every limit's clearance is 1-Lipschitz (a distance to a boundary, or a height), so a point
+with clearance ``c`` has a ball of radius ``c`` around it that no limit reaches; the guard
+keeps the last such ball and passes a step that starts and ends inside it without sampling
+it (the answer sampling would give), so a vehicle far from its fences pays one clearance
+computation every ``c`` metres instead of one per step.
 """
 
 from __future__ import annotations
@@ -59,6 +65,8 @@ class FenceGuard:
     inclusions: list[Vec] = field(default_factory=list)
     max_alt: float | None = None
     stop_m: float = 1.0
+    _free: tuple[Vec, float] | None = field(default=None, repr=False, compare=False)
+    """A point and its clearance: the ball around it is free of every limit."""
 
     def clearance(self, points: Vec) -> tuple[Vec, NDArray[np.int_]]:
         """Per point (``(M, 3)``): distance to the nearest limit minus ``stop_m``, and its type."""
@@ -84,11 +92,15 @@ class FenceGuard:
         """How far along ``p0 -> p1`` the vehicle may go, and the breach type that stopped it."""
         if not (self.exclusions or self.inclusions or self.max_alt is not None):
             return p1, BREACH_NONE
+        if self._in_free_ball(p0, p1):
+            return p1, BREACH_NONE
         length = float(np.linalg.norm(p1 - p0))
         n = max(2, math.ceil(length / max(0.25, self.stop_m / 2.0)) + 1)
         t = np.linspace(0.0, 1.0, n)
         pts = p0 + t[:, None] * (p1 - p0)
         c, kind = self.clearance(pts)
+        if c[-1] > 0.0:
+            self._free = p1.copy(), float(c[-1])
         if c[0] < 0.0:
             # already inside the stopping band: any step that does not get closer is allowed
             return (p1, BREACH_NONE) if c[-1] >= c[0] - 1e-9 else (p0, int(kind[-1]))
@@ -104,6 +116,22 @@ class FenceGuard:
             else:
                 hi = mid
         return p0 + lo * (p1 - p0), int(kind[k])
+
+    def _in_free_ball(self, p0: Vec, p1: Vec) -> bool:
+        """Whether the segment ``p0 -> p1`` lies inside the last free ball, or else the ball
+        around ``p1`` (both ends inside, with a margin for rounding): every point of it then
+        has a positive clearance."""
+        if self._free is None:
+            return False
+        centre, radius = self._free
+        reach = max(float(np.linalg.norm(p0 - centre)), float(np.linalg.norm(p1 - centre)))
+        if reach < radius - 1e-6:
+            return True
+        c = float(self.clearance(p1)[0][0])
+        if c <= 0.0:
+            return False
+        self._free = p1.copy(), c
+        return float(np.linalg.norm(p0 - p1)) < c - 1e-6
 
 
 @dataclass
