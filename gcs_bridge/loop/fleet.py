@@ -44,13 +44,14 @@ from gcs_bridge.loop.state import MULTIROTORS, Counters, Drone, Fix, LoopConfig
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 from gcs_bridge.mavlink import (
     CommandConfig,
+    Flow,
     GroundStation,
     Message,
     StationConfig,
     TransferConfig,
+    run_flows,
+    verify_flow,
 )
-from gcs_bridge.mavlink.flows import Flow, run_flows
-from gcs_bridge.mavlink.plans import verify_flow
 from mission import MissionItem, MissionType, waypoint_mission
 from mission.wire import mavlink
 from sim.airspace import Position, distance_to_aoa_m, move, split_joint

@@ -13,7 +13,9 @@ Layers, each importing only those above it in this list:
   :class:`Clear` for mission, fence and rally); ``command``: commands with ACK and retry.
 - ``telemetry``: discovery by heartbeat, the telemetry cache, link-loss detection.
 - ``station``: :class:`GroundStation`, the loop that runs all of it on one link.
-- ``plans``: :func:`upload_and_verify` (upload, download back, compare).
+- ``flows``: :func:`run_flows`, sequences of operations (one per vehicle) run side by side.
+- ``plans``: :func:`upload_and_verify` (upload, download back, compare), and the same as a
+  flow (:func:`verify_flow`) to verify on several vehicles at once.
 - ``testing``: :class:`MockAutopilot`, a vehicle with faults to order.
 
 Errors: transfers and commands never raise for what a vehicle does; they finish with a
@@ -25,8 +27,9 @@ string) or ``OSError``.
 from gcs_bridge.mavlink._wire import Address, Message, decode_item, encode_item
 from gcs_bridge.mavlink.clock import Clock, FakeClock, MonotonicClock
 from gcs_bridge.mavlink.command import Command, CommandConfig, CommandOutcome, CommandResult
+from gcs_bridge.mavlink.flows import Flow, run_flows
 from gcs_bridge.mavlink.link import Link, LinkConfig, LinkStats, MavlinkLink, open_link
-from gcs_bridge.mavlink.plans import VerifiedUpload, compare_items, upload_and_verify
+from gcs_bridge.mavlink.plans import VerifiedUpload, compare_items, upload_and_verify, verify_flow
 from gcs_bridge.mavlink.signing import SigningConfig, key_from_hex, key_from_passphrase
 from gcs_bridge.mavlink.station import GroundStation, NoVehicle, StationConfig
 from gcs_bridge.mavlink.telemetry import FenceStatus, Position, Telemetry, VehicleInfo
@@ -53,6 +56,7 @@ __all__ = [
     "Download",
     "FakeClock",
     "FenceStatus",
+    "Flow",
     "GroundStation",
     "Link",
     "LinkConfig",
@@ -79,6 +83,8 @@ __all__ = [
     "key_from_hex",
     "key_from_passphrase",
     "open_link",
+    "run_flows",
     "upload_and_verify",
     "validate_items",
+    "verify_flow",
 ]

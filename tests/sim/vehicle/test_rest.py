@@ -113,8 +113,7 @@ def _flight(rest: bool, monkeypatch: pytest.MonkeyPatch) -> tuple[list, list]:
                 h.heartbeat()
             h.tick(0.02)
         fixes = [
-            (f.lat, f.lon, f.relative_alt, f.vx, f.vy, f.vz)
-            for f in h.take("GLOBAL_POSITION_INT")
+            (f.lat, f.lon, f.relative_alt, f.vx, f.vy, f.vz) for f in h.take("GLOBAL_POSITION_INT")
         ]
         events = [(m.get_type(), m.seq) for m in h.take() if m.get_type() == "MISSION_ITEM_REACHED"]
         return fixes, events

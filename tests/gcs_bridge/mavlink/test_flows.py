@@ -1,0 +1,62 @@
+"""Flows: each vehicle's exchanges in order, the vehicles' side by side."""
+
+from __future__ import annotations
+
+from gcs_bridge.mavlink import GroundStation, run_flows, upload_and_verify, verify_flow
+from gcs_bridge.mavlink.link import LinkConfig
+from gcs_bridge.mavlink.memlink import Faults, MemoryNetwork
+from gcs_bridge.mavlink.testing import MockAutopilot
+from mission.items import MissionType
+from tests.gcs_bridge.mavlink.helpers import waypoints
+
+SLOW = Faults(latency_s=0.05)
+
+
+def two_vehicles() -> tuple[GroundStation, dict[int, MockAutopilot], MemoryNetwork]:
+    """One ground-station link joined to vehicles 1 and 2, 50 ms each way."""
+    network = MemoryNetwork()
+    gcs = network.link(LinkConfig(), SLOW)
+    mocks = {}
+    for sysid in (1, 2):
+        link = network.link(LinkConfig(source_system=sysid, source_component=1), SLOW)
+        network.connect(gcs, link)
+        mocks[sysid] = MockAutopilot(link, network.clock)
+        network.add_actor(mocks[sysid].step)
+    station = GroundStation(gcs, network.clock)
+    for sysid in (1, 2):
+        station.wait_vehicle(sysid)
+    return station, mocks, network
+
+
+def test_verified_uploads_to_two_vehicles_run_side_by_side():
+    station, mocks, network = two_vehicles()
+    fence, mission = waypoints(6, MissionType.FENCE), waypoints(4)
+    start = network.clock.now()
+    alone = upload_and_verify(station, 1, fence, MissionType.FENCE)
+    one_vehicle_s = network.clock.now() - start
+    assert alone.ok
+
+    def fence_then_mission(sysid: int):
+        first = yield from verify_flow(station, sysid, fence, MissionType.FENCE)
+        second = yield from verify_flow(station, sysid, mission, MissionType.MISSION)
+        return first.ok, second.ok
+
+    start = network.clock.now()
+    results = run_flows(station, [fence_then_mission(1), fence_then_mission(2)])
+    both_s = network.clock.now() - start
+    assert results == [(True, True), (True, True)]
+    for mock in mocks.values():
+        assert mock.plans[MissionType.FENCE] == fence
+        assert mock.plans[MissionType.MISSION] == mission
+    # two vehicles, a fence and a mission each: about the time of one vehicle's two uploads
+    assert both_s < 2.6 * one_vehicle_s  # one after the other: 3.6 times
+
+
+def test_a_flow_that_asks_for_nothing_returns_at_once():
+    station, _, _ = two_vehicles()
+
+    def nothing():
+        return "done"
+        yield  # a generator
+
+    assert run_flows(station, [nothing()]) == ["done"]
