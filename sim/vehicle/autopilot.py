@@ -7,18 +7,19 @@ arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle
 fast as the link carries frames (a ground station is measured, not the vehicle's clock);
 flight is integrated at least ``loop_hz`` times a second while armed and moving.
 
-A vehicle at rest (armed, hovering or holding where it is: an integration step that left its
-state, attitude and mission exactly as they were, with no fence breach) does no integration
-work: its simulated time advances, and it wakes for the next frame other than a heartbeat,
-the end of its mission hold, the ground-station failsafe's timeout or its telemetry, which
-it sends from where it is (the same messages at the same rates: nothing moves). Mission
-transfers wake it only when a plan is committed (or the current item set).
+A vehicle at rest (armed, hovering, holding or braked at a fence where it is: an integration
+step that left its state, attitude, mission and fence status exactly as they were) does no
+integration work: its simulated time advances, and it wakes for the next frame other than a
+heartbeat, the end of its mission hold, the ground-station failsafe's timeout or its
+telemetry, which it sends from where it is (the same messages at the same rates: nothing
+moves). Mission transfers wake it only when a plan is committed (or the current item set).
 """
 
 from __future__ import annotations
 
 import math
 import threading
+from dataclasses import replace
 
 import numpy as np
 
@@ -294,6 +295,7 @@ class Autopilot:
         )
         if breach != BREACH_NONE:
             new = State(pos, np.zeros(3))
+        fence_before = replace(self.fence_status)
         if self.fence_status.update(breach, self.time_boot_ms()):
             self.statustext(mavlink.MAV_SEVERITY_WARNING, "Fence breach: braking")
         self._attitude(new, dt)
@@ -302,9 +304,9 @@ class Autopilot:
             self.track.append(self.geodetic())
         if self.mode in (FlightMode.LAND, FlightMode.RTL) and self._on_ground() and goal[2] <= 0.0:
             self.disarm()
-        self.resting = (
+        self.resting = (  # braked at a fence counts: the guard stops it there again
             self.armed
-            and breach == BREACH_NONE
+            and fence_before == self.fence_status
             and not self.nav.events
             and attitude == (self.roll, self.pitch, self.yaw)
             and not before.vel.any()

@@ -155,7 +155,9 @@ def test_without_avoidance_the_vehicle_brakes_and_holds_at_the_fence():
     track = local_track(h)
     keepout = polygon_to_local(INCIDENT.local, KEEPOUT.vertices)
     assert not point_in_polygon(track, keepout).any()
-    assert np.linalg.norm(track[-1] - track[-40]) < 0.01  # holding
+    held = h.ap.state.pos.copy()
+    fly(h, 10.0, dt=0.25)
+    assert np.linalg.norm(h.ap.state.pos - held) < 0.01  # holding (at rest: no new track points)
     h.take()
     h.tick(1.0)
     status = h.take("FENCE_STATUS")[-1]
