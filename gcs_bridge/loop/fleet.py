@@ -8,7 +8,8 @@ them where to go (:meth:`MavlinkFleet.fly`):
   vehicle), then each drone whose target cell changed gets a waypoint mission to it
   (home, the cell centre with a hold), uploaded and verified by downloading it back. A
   refused or timed-out upload is retried; if every attempt fails the drone goes on with its
-  last mission, and the timeline says so.
+  last mission, and the timeline says so. Each vehicle's uploads run one after the other,
+  the two vehicles' side by side (:func:`~gcs_bridge.mavlink.run_flows`).
 - ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
   received after its mission was verified) is within the waypoint radius of its target
   cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds); with
