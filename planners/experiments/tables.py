@@ -148,11 +148,12 @@ def write_tables(data: SweepData, folder: Path) -> Path:
     exp = EXPERIMENTS[data.experiment]
     scale = 100.0 if exp.metric.startswith("belief_accuracy") else 1.0
     unit = " (%)" if scale == 100.0 else ""
+    # a belief accuracy is each episode's mean over its minutes; the others are final values
+    when = "averaged over the episode's minutes" if scale == 100.0 else "at the end of the episode"
     parts = [
         f"# {exp.title}",
         "",
-        f"Mean ± 95 % CI (Student t) of `{exp.metric}`{unit} at the "
-        f"end of the episode. {_runs_note(data)}",
+        f"Mean ± 95 % CI (Student t) of `{exp.metric}`{unit} {when}. {_runs_note(data)}",
     ]
     if exp.baselines:
         parts.append(
