@@ -3,7 +3,13 @@ from __future__ import annotations
 import numpy as np
 
 from planners.experiments.sweepdata import SweepData
-from planners.experiments.tables import bold_methods, dispatch_table, format_cell, metric_table
+from planners.experiments.tables import (
+    bold_methods,
+    dispatch_table,
+    format_cell,
+    metric_table,
+    write_tables,
+)
 
 rng = np.random.default_rng(7)
 BASELINES = ("firefighting", "immediate")
@@ -91,3 +97,22 @@ def test_dispatch_table_counts_calls_and_their_mean_minute() -> None:
     ]
     table = dispatch_table(SweepData("dispatch", rows))
     assert table.splitlines()[-1].endswith("| 2/3, t = 35 min |")
+
+
+def test_surveillance_caption_says_accuracy_is_the_episodes_mean(tmp_path) -> None:
+    rows = [
+        {
+            **_row(m, "moderate", r, 0.0),
+            "episode_id": f"surveillance/case1/moderate/{m}/run{r}",
+            "belief_accuracy_burning": repr(float(0.8 + rng.normal(0, 0.01))),
+            "belief_accuracy": repr(float(0.99 + rng.normal(0, 0.001))),
+            "iterations": "1000",
+            "time_limit_s": "",
+            "early_dispatch": "false",
+        }
+        for m in ("uncertainty", "myopic")
+        for r in range(3)
+    ]
+    text = write_tables(SweepData("surveillance", rows), tmp_path).read_text()
+    assert "averaged over the episode's minutes" in text
+    assert "at the end of the episode" not in text
