@@ -13,10 +13,19 @@ Timers and giving up (what a lossy radio needs):
   included) for ``link_timeout_s``, when nothing moved it forward for ``stall_timeout_s``
   (a vehicle that heartbeats but ignores the protocol), or, only if one is set, after
   ``max_retries`` consecutive timeouts: never after a fixed count of lost frames otherwise.
+- In an upload the vehicle leads (the receiver re-requests, as the protocol has it): what
+  it asked for and did not answer is resent in a burst of at most ``resend_burst`` copies
+  on the round-trip timer (a lost item costs a few round trips), then the link is left
+  quiet for ``vehicle_turn_s`` so that the vehicle's own re-request can come, then another
+  burst. A vehicle may restart its request timer at every item it receives, duplicates
+  included (MAVSDK's MissionRawServer does: it re-requests 0.5 s after the last item heard
+  and ignores duplicates): endless resends of an item it already has would keep it from
+  ever asking for the next one.
+- A download the vehicle serves nothing of for ``restart_after_s`` starts again from the list.
 - An upload the vehicle dropped (``MISSION_ACK(OPERATION_CANCELLED)``, or a live vehicle
-  that has not requested anything, nor NACKed a duplicate, for ``restart_after_s``) starts
-  again with ``MISSION_COUNT``. (MAVSDK's MissionRawServer does not re-request when its
-  request is lost and ignores duplicate items; the restart is what gets it going again.)
+  that has not requested anything, nor NACKed a duplicate, for ``restart_after_s``: longer
+  than a vehicle's whole re-request budget, MAVSDK's 5 requests 0.5 s apart, after which it
+  abandons without a word) starts again with ``MISSION_COUNT``.
 
 Tolerances, from what real autopilots do:
 - ArduPilot answers an out-of-sequence item with ``MISSION_ACK(INVALID_SEQUENCE)`` and then
@@ -112,9 +121,15 @@ class TransferConfig:
     long (default 5 s, ArduPilot's ``FS_GCS_TIMEOUT``). ``stall_timeout_s``: give up when the
     transfer has not moved forward for this long although the vehicle is heard (default
     30 s). ``restart_after_s``: an upload the vehicle has not requested anything of for this
-    long is started again (default 3 s; ArduPilot re-requests every second, PX4 every 250 ms).
-    ``max_retries``: a retry budget (consecutive timeouts without progress), or None (default):
-    retry for as long as the vehicle is heard.
+    long is started again (default 3 s: MAVSDK's server abandons silently after 5 requests
+    0.5 s apart; ArduPilot re-requests every second, PX4 every 250 ms, and both send
+    ``OPERATION_CANCELLED`` when they give up). ``resend_burst``: an upload resends an
+    unanswered message at most this many times in a row on the round-trip timer (default 8)
+    before it leaves the link quiet for ``vehicle_turn_s`` (default 0.75 s, at least one
+    round-trip timeout: longer than the re-request timers of MAVSDK, 0.5 s, PX4, 0.25 s, and
+    the simulated vehicle, 0.25 s or two round trips) for the vehicle's own re-request.
+    ``max_retries``: a retry budget (consecutive timeouts without progress, quiet turns
+    included), or None (default): retry for as long as the vehicle is heard.
     """
 
     timeout_s: float = 0.25
@@ -124,14 +139,18 @@ class TransferConfig:
     link_timeout_s: float = 5.0
     stall_timeout_s: float = 30.0
     restart_after_s: float = 3.0
+    resend_burst: int = 8
+    vehicle_turn_s: float = 0.75
 
     def __post_init__(self) -> None:
         timers = (self.timeout_s, self.min_timeout_s, self.link_timeout_s,
-                  self.stall_timeout_s, self.restart_after_s)  # fmt: skip
+                  self.stall_timeout_s, self.restart_after_s, self.vehicle_turn_s)  # fmt: skip
         if min(timers) <= 0 or self.max_timeout_s < self.min_timeout_s:
             raise ValueError("timeouts must be positive, min_timeout_s <= max_timeout_s")
         if self.max_retries is not None and self.max_retries < 0:
             raise ValueError("max_retries must not be negative")
+        if self.resend_burst < 1:
+            raise ValueError("resend_burst must be at least 1")
 
     def round_trip(self) -> RoundTrip:
         """A fresh estimator with these bounds."""
@@ -207,7 +226,11 @@ class _Transfer(Operation[TransferOutcome]):
             self._probe = (what, self._probe[1], self._probe[2] + 1)
         else:
             self._probe = (what, now, 1)
-        self._arm(self.rtt.timeout(self._retries))
+        self._arm(self.rtt.timeout(self._backoff()))
+
+    def _backoff(self) -> int:
+        """How far the resend timer has backed off: the consecutive timeouts."""
+        return self._retries
 
     def _answered(self, what: object) -> None:
         """The vehicle answered ``what``: a round-trip sample if it was the message timed."""
@@ -298,6 +321,9 @@ class Upload(_Transfer):
         self._last = -1
         self._last_sent_at = -1.0
         self._last_request_at = 0.0
+        self._unanswered = 0  # resends since the vehicle last said anything of this upload
+        self._turns = 0  # quiet turns since then
+        self.quiet_turns = 0
 
     def _begin(self) -> None:
         problem = validate_items(self.items, self.mission_type)
@@ -333,6 +359,7 @@ class Upload(_Transfer):
             return
         now = self._clock.now()
         self._last_request_at = now
+        self._unanswered = self._turns = 0
         self._answered(_COUNT if self._step is Step.SEND_COUNT else seq - 1)
         if seq == self._last and now - self._last_sent_at < self.rtt.duplicate_window():
             self.ignored += 1  # asked before our copy could arrive: answering floods the link
@@ -350,6 +377,7 @@ class Upload(_Transfer):
         if code == mavlink.MAV_MISSION_INVALID_SEQUENCE:
             self.nacks_tolerated += 1  # ArduPilot, on a duplicate: it is still in the upload
             self._last_request_at = self._clock.now()
+            self._unanswered = self._turns = 0
         elif code == mavlink.MAV_MISSION_OPERATION_CANCELLED and not self._all_sent:
             self.restarts += 1  # the vehicle gave up on this upload: start it again
             self._restart()
@@ -363,8 +391,11 @@ class Upload(_Transfer):
 
     def _restart(self) -> None:
         self._highest = self._last = -1
-        self._retries = 0
+        self._retries = self._unanswered = self._turns = 0
         self._send_count()
+
+    def _backoff(self) -> int:
+        return self._turns  # a burst resends at one pace; each quiet turn backs it off
 
     @property
     def _all_sent(self) -> bool:
@@ -372,6 +403,13 @@ class Upload(_Transfer):
 
     def _on_timeout(self) -> None:
         dropped = self._clock.now() - self._last_request_at >= self.config.restart_after_s
+        if self._unanswered >= self.config.resend_burst and not dropped:
+            self._unanswered = 0  # the vehicle's turn: its re-request, not our copies
+            self._turns += 1
+            self.quiet_turns += 1
+            self._arm(max(self.config.vehicle_turn_s, self.rtt.timeout(self._turns)))
+            return
+        self._unanswered += 1
         if self._step is Step.SEND_COUNT:
             self._send_count()
         elif dropped and not self._all_sent:
@@ -382,8 +420,9 @@ class Upload(_Transfer):
 
     def _can_retry(self) -> bool:
         waited = self._clock.now() - self._last_request_at
-        if self._all_sent and waited >= self.config.restart_after_s:
-            return False  # the final ACK is lost: let a download settle it
+        if self._all_sent and (self._turns >= 1 or waited >= self.config.restart_after_s):
+            return False  # a burst and a quiet turn unanswered: the final ACK is lost, a
+            # download settles it (a vehicle still in the upload would have asked again)
         return super()._can_retry()
 
     def _timed_out(self) -> TransferOutcome:
@@ -417,8 +456,20 @@ class Download(_Transfer):
         super().__init__(mission_type, target, own, send, clock, config, rtt=rtt)
         self.count = -1
         self._items: list[MissionItem] = []
+        self._moved_at = 0.0
 
     def _begin(self) -> None:
+        self._moved_at = self._clock.now()
+        self._step = Step.REQUEST_LIST
+        self._request_list()
+
+    def _restart(self) -> None:
+        """From the list again: a vehicle may serve items only in order from a new list
+        (MAVSDK's server does, and abandons a download silently after 5 copies of one item)."""
+        self.restarts += 1
+        self._moved_at = self._clock.now()
+        self._items.clear()
+        self._retries = 0
         self._step = Step.REQUEST_LIST
         self._request_list()
 
@@ -442,6 +493,7 @@ class Download(_Transfer):
         if kind == "MISSION_COUNT" and self._step is Step.REQUEST_LIST:
             self._answered(_LIST)
             self._progress()
+            self._moved_at = self._clock.now()
             self.count = msg.count
             self._step = Step.REQUEST_ITEMS
             self._next_or_finish()
@@ -467,6 +519,7 @@ class Download(_Transfer):
             return
         self._answered(expected)
         self._progress()
+        self._moved_at = self._clock.now()
         self._items.append(decode_item(msg))
         self._next_or_finish()
 
@@ -477,8 +530,11 @@ class Download(_Transfer):
             self._end(Result.SUCCESS, items=tuple(self._items))
 
     def _on_timeout(self) -> None:
+        stalled = self._clock.now() - self._moved_at >= self.config.restart_after_s
         if self._step is Step.REQUEST_LIST:
             self._request_list()
+        elif stalled:
+            self._restart()  # the vehicle is heard but serves nothing: it dropped the download
         else:
             self._request_item()
 

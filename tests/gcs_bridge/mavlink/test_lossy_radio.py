@@ -8,6 +8,7 @@ simulated ArduPilot or PX4 (in a thread, event-driven) or MAVSDK's MissionRawSer
 
 from __future__ import annotations
 
+import os
 import socket
 import threading
 from collections.abc import Iterator
@@ -75,13 +76,24 @@ def _upload_through_radio(flavour: str, loss: float, seed: int, items: list, kin
     return list(vehicle.server.plans[kind])
 
 
-#: (flavour, items, loss, seed): every loss at both sizes, several seeds where it is cheap
-CASES = [
-    ("ardupilot", 50, 0.1, 1), ("ardupilot", 50, 0.3, 1), ("ardupilot", 50, 0.3, 2),
-    ("ardupilot", 50, 0.5, 1), ("ardupilot", 100, 0.1, 3), ("ardupilot", 100, 0.3, 3),
-    ("px4", 50, 0.3, 4), ("px4", 50, 0.5, 5), ("px4", 100, 0.1, 6),
-]  # fmt: skip
+#: a test over the radio takes 3-20 s (more under load): the whole matrix runs with
+#: WILDFIRE_LONG_TESTS=1 (about 3 minutes), a cross-section of it by default
+_LONG = pytest.mark.skipif(
+    not os.environ.get("WILDFIRE_LONG_TESTS"), reason="long: set WILDFIRE_LONG_TESTS=1"
+)
+_BY_DEFAULT = {
+    ("ardupilot", 50, 0.1), ("ardupilot", 100, 0.3), ("ardupilot", 50, 0.5),
+    ("px4", 100, 0.1), ("px4", 50, 0.3), ("px4", 50, 0.5),
+}  # fmt: skip
 
+#: (flavour, items, loss, seed): every size at every loss on both flavours, two seeds at 30 %
+CASES = [
+    pytest.param(flavour, n, loss, seed, marks=() if (flavour, n, loss) in _BY_DEFAULT else _LONG)
+    for flavour, base in (("ardupilot", 1), ("px4", 20))
+    for n in (50, 100)
+    for loss, seeds in ((0.1, 1), (0.3, 2), (0.5, 1))
+    for seed in range(base + n + int(loss * 10), base + n + int(loss * 10) + seeds)
+]
 
 @pytest.mark.parametrize(("flavour", "n", "loss", "seed"), CASES)
 def test_mission_upload_through_a_lossy_radio_with_defaults_is_verified(flavour, n, loss, seed):
@@ -111,13 +123,23 @@ def test_upload_gives_up_only_when_the_vehicle_is_gone():
 
 mavsdk = pytest.importorskip("mavsdk")
 
+#: MAVSDK's MissionRawServer re-requests 0.5 s after the last item it heard (duplicates
+#: included) and abandons an upload silently after 5 requests without progress; its download
+#: side sends at most 5 copies of an item. At 50 % loss each way 1 in 32 items loses all 5, and
+#: a restarted transfer starts from item 0: 50 items would need about 5 attempts each way, so
+#: 50 % runs with 10 and 20 items. Each lost request costs its 0.5 s: 50 items at 30 % take
+#: 12-30 s, 100 items 20-40 s.
+MAVSDK_CASES = [
+    (50, 0.1, 8), (10, 0.5, 12),
+    pytest.param(100, 0.1, 9, marks=_LONG), pytest.param(50, 0.3, 10, marks=_LONG),
+    pytest.param(50, 0.3, 11, marks=_LONG), pytest.param(10, 0.5, 13, marks=_LONG),
+    pytest.param(100, 0.3, 14, marks=_LONG), pytest.param(20, 0.5, 15, marks=_LONG),
+]  # fmt: skip
 
-# MAVSDK's MissionRawServer does not re-request when its request is lost and ignores
-# duplicate items, so each lost request costs the station's restart_after_s (3 s): 50 items
-# at 10 % took 34 s, at 30 % 53 s, at 50 % more than 120 s. Only short uploads run here.
-@pytest.mark.parametrize(("n", "loss", "seed"), [(20, 0.1, 8), (10, 0.3, 9)])
+
+@pytest.mark.parametrize(("n", "loss", "seed"), MAVSDK_CASES)
 def test_mavsdk_mission_raw_server_receives_uploads_through_a_lossy_radio(n, loss, seed):
-    from tests.gcs_bridge.mavlink.test_mavsdk_conformance import MavsdkVehicle
+    from tests.gcs_bridge.mavlink.test_mavsdk_conformance import MavsdkVehicle, mrs
 
     vehicle = MavsdkVehicle()
     try:
@@ -132,8 +154,10 @@ def test_mavsdk_mission_raw_server_receives_uploads_through_a_lossy_radio(n, los
                 station.close()
         assert verified.ok, verified.describe()
         received = []
-        while not vehicle.incoming.empty():  # a restarted upload arrives once per success
-            received = vehicle.received(timeout=1)[1]
+        while not vehicle.incoming.empty():  # abandoned and busy attempts arrive there too
+            result, plan = vehicle.received(timeout=1)
+            if result == mrs.MissionRawServerResult.SUCCESS:
+                received = plan
         assert received == items
     finally:
         vehicle.close()

@@ -152,8 +152,8 @@ def test_upload_resends_items_but_gives_up_after_a_retry_budget():
     sent_before = len(sender.sent)
     for _ in range(BUDGET.max_retries + 1):
         expire(upload, clock)
-    resent = sender.sent[sent_before:]
-    assert [m.seq for m in resent] == [1] * BUDGET.max_retries
+    resent = sender.sent[sent_before:]  # a burst, then a quiet turn counts as a retry too
+    assert [m.seq for m in resent] == [1] * min(BUDGET.max_retries, BUDGET.resend_burst)
     assert upload.outcome.result is Result.TIMEOUT
     assert "after item 1" in upload.outcome.detail
     assert upload.outcome.retries == BUDGET.max_retries
@@ -214,6 +214,61 @@ def test_upload_restarts_when_a_live_vehicle_stops_requesting():
     assert upload.restarts == 1
     serve_upload(upload, 4)
     assert upload.outcome.ok
+
+
+def test_upload_resends_in_a_burst_then_leaves_the_vehicle_its_turn():
+    upload, sender, clock = make_upload(waypoints(4))
+    upload.start()
+    upload.handle(request(0))
+    clock.advance(0.002)
+    upload.handle(request(1))  # a round trip of 2 ms: the burst runs at the 10 ms floor
+    sent = len(sender.sent)
+    for _ in range(CONFIG.resend_burst):
+        expire(upload, clock)
+    assert [m.seq for m in sender.sent[sent:]] == [1] * CONFIG.resend_burst
+    expire(upload, clock)  # the vehicle's turn: nothing is sent for vehicle_turn_s
+    assert len(sender.sent) == sent + CONFIG.resend_burst
+    assert upload.deadline - clock.now() == pytest.approx(CONFIG.vehicle_turn_s)
+    assert upload.quiet_turns == 1
+    expire(upload, clock)  # no re-request came: the next burst
+    assert sender.last().seq == 1
+
+
+def test_upload_goes_on_when_a_vehicle_that_ignores_duplicates_re_requests():
+    """MAVSDK's server: a lost request is re-sent 0.5 s after the last item it heard."""
+    upload, sender, clock = make_upload(waypoints(3))
+    upload.start()
+    upload.handle(request(0))
+    upload.handle(request(1))  # item 1 arrives; the request for 2 is lost
+    last_item_at, sent = clock.now(), len(sender.sent)
+    while clock.now() - last_item_at < 0.5:
+        clock.advance(0.001)
+        upload.poll()
+        if len(sender.sent) > sent:
+            last_item_at, sent = clock.now(), len(sender.sent)  # a duplicate restarts its timer
+        assert clock.now() < 1.0, "the resends keep the vehicle from asking again"
+    upload.handle(request(2))
+    upload.handle(ack(ACCEPTED))
+    assert upload.outcome.ok
+    assert upload.outcome.restarts == 0
+
+
+def test_download_starts_again_when_the_vehicle_stops_serving_it():
+    download, sender, clock = make_download()
+    items = waypoints(3)
+    download.start()
+    download.handle(count(3))
+    download.handle(item_msg(items[0]))
+    while clock.now() < CONFIG.restart_after_s + 0.5 and download.restarts == 0:
+        expire(download, clock)
+        download.handle(from_vehicle(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3)))
+    assert download.restarts == 1
+    assert sender.last().get_type() == "MISSION_REQUEST_LIST"
+    download.handle(count(3))
+    for item in items:
+        download.handle(item_msg(item))
+    assert download.outcome.ok
+    assert list(download.outcome.items) == items
 
 
 def test_upload_tolerates_ardupilot_invalid_sequence_nack():
@@ -328,8 +383,8 @@ def test_upload_waits_for_ack_after_last_item_and_reports_it_lost():
     upload.handle(request(1))
     while not upload.done:
         expire(upload, clock)
-    assert {m.seq for m in sender.sent[3:]} == {1}
-    assert clock.now() >= CONFIG.restart_after_s
+    assert [m.seq for m in sender.sent[3:]] == [1] * CONFIG.resend_burst
+    assert clock.now() >= CONFIG.vehicle_turn_s  # a burst, then the vehicle's turn
     assert upload.outcome.result is Result.TIMEOUT
     assert upload.outcome.all_items_sent
     assert "no MISSION_ACK" in upload.outcome.detail
