@@ -95,6 +95,7 @@ CASES = [
     for seed in range(base + n + int(loss * 10), base + n + int(loss * 10) + seeds)
 ]
 
+
 @pytest.mark.parametrize(("flavour", "n", "loss", "seed"), CASES)
 def test_mission_upload_through_a_lossy_radio_with_defaults_is_verified(flavour, n, loss, seed):
     items = _mission(n, flavour)
