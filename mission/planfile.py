@@ -203,9 +203,15 @@ _TRANSECT = ("survey", "CorridorScan")
 def _items(r: _Reader, raws: Any, first_seq: int) -> list[MissionItem]:
     """The wire items of ``mission.items``, complex items flattened as QGC uploads them."""
     out: list[MissionItem] = []
+    jump_ids: dict[int, int] = {}  # doJumpId -> position in ``out`` (top-level SimpleItems)
+    jumps: list[tuple[int, int]] = []  # (position in ``out``, index in the file) of DO_JUMPs
     for index, raw in enumerate(raws):
         kind = r.get(raw, "type", str, "mission item", index)
         if kind in ("SimpleItem", "missionItem"):
+            if "doJumpId" in raw:
+                jump_ids[r.get(raw, "doJumpId", int, "mission item", index)] = len(out)
+            if raw.get("command") == Command.DO_JUMP:
+                jumps.append((len(out), index))
             out.append(_mission_item(r, raw, first_seq + len(out), index))
             continue
         if kind != "ComplexItem":
@@ -227,7 +233,28 @@ def _items(r: _Reader, raws: Any, first_seq: int) -> list[MissionItem]:
             if r.get(raw_inner, "type", str, f"{complex_type} item", index) != "SimpleItem":
                 r.fail(f"ComplexItem {complex_type!r} holds a non-SimpleItem", index)
             out.append(_mission_item(r, raw_inner, first_seq + len(out), index))
-    return out
+    return _jumps_to_seq(r, out, jump_ids, jumps, first_seq)
+
+
+def _jumps_to_seq(
+    r: _Reader,
+    items: list[MissionItem],
+    jump_ids: dict[int, int],
+    jumps: list[tuple[int, int]],
+    first_seq: int,
+) -> list[MissionItem]:
+    """DO_JUMP targets from ``doJumpId`` to the sequence number the target now has, as
+    QGroundControl loads them (complex items may expand into any number of items). A file
+    without any ``doJumpId`` keeps its targets as written (MAVSDK's importer reads them so)."""
+    if not jump_ids:
+        return items
+    for position, index in jumps:
+        target = items[position].param1
+        if not target.is_integer() or int(target) not in jump_ids:
+            r.fail(f"DO_JUMP target {target:g}: no item has that doJumpId", index,
+                   MissionResult.INVALID_PARAM1)  # fmt: skip
+        items[position] = replace(items[position], param1=float(first_seq + jump_ids[int(target)]))
+    return items
 
 
 def _version(r: _Reader, obj: Any, where: str, known: tuple[int, ...]) -> int:
@@ -363,9 +390,12 @@ def _read_fence_v1(r: _Reader, geo: Any) -> FencePlan:
     return FencePlan(tuple(polygons), (), return_point)  # type: ignore[arg-type]
 
 
-def _item_params(item: MissionItem) -> list[float | None]:
+def _item_params(item: MissionItem, first_seq: int) -> list[float | None]:
+    """The 7 params as QGC saves them: NaN as null, a DO_JUMP's target as its doJumpId
+    (QGC's sequence number, home 0: a PX4 mission, without home, is one behind)."""
+    jump = item.command == Command.DO_JUMP
     values = [
-        item.param1,
+        item.param1 + 1 - first_seq if jump else item.param1,
         item.param2,
         item.param3,
         item.param4,
@@ -380,6 +410,7 @@ def plan_to_json(plan: Plan) -> str:
     """The ``.plan`` text of a plan (QGroundControl's layout, 4-space indented)."""
     home = plan.home
     items = list(plan.mission)
+    first_seq = 1 if plan.flavour == "ardupilot" else 0
     if plan.flavour == "ardupilot" and items:
         items = items[1:]
     if home is None:
@@ -400,7 +431,7 @@ def plan_to_json(plan: Plan) -> str:
                     "type": "SimpleItem",
                     "command": int(i.command),
                     "frame": int(i.frame),
-                    "params": _item_params(i),
+                    "params": _item_params(i, first_seq),
                     "autoContinue": bool(i.autocontinue),
                     "doJumpId": k + 1,
                 }

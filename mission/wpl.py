@@ -36,7 +36,6 @@ __all__ = [
 ]
 
 HEADER = "QGC WPL 110"
-_DO_JUMP = 177
 
 
 def is_wpl(text: str) -> bool:
@@ -114,7 +113,7 @@ def wpl_from_text(text: str, *, source: str = "<wpl>") -> list[MissionItem]:
 
 def _shifted(item: MissionItem) -> MissionItem:
     """``item`` one place later (a DO_JUMP's target moves with it)."""
-    jump = item.param1 + 1 if item.command == _DO_JUMP else item.param1
+    jump = item.param1 + 1 if item.command == Command.DO_JUMP else item.param1
     return replace(item, seq=item.seq + 1, current=0, param1=jump)
 
 

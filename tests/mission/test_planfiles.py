@@ -1,5 +1,6 @@
 """QGC .plan and WPL 110 files: round trips and every deliberately broken file."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,8 @@ from mission import (
     airspace_mission,
     aoa_exclusion,
     operating_area,
+    plan_from_json,
+    plan_to_json,
     read_plan,
     read_wpl,
     write_plan,
@@ -142,3 +145,51 @@ def test_any_command_passes_the_reader_and_the_vehicle_check_carries_the_result_
         check_item(odd, commands=SUPPORTED_COMMANDS)
     assert info.value.result == MissionResult.UNSUPPORTED
     assert any(i.command == 31000 for i in read_wpl(DATA / "mp_any_command.waypoints"))
+
+
+def _jump_plan(flavour: str, jump: dict, with_ids: bool = True) -> str:
+    """A QGC plan: take-off, a survey of 3 stored items, a waypoint, then ``jump``."""
+    firmware = {"ardupilot": 3, "px4": 12}[flavour]
+
+    def simple(command, seq, lat=39.5, lon=-121.6):
+        item = {"type": "SimpleItem", "command": command, "frame": 3, "autoContinue": True,
+                "params": [0, 0, 0, None, lat, lon, 30]}  # fmt: skip
+        return {**item, "doJumpId": seq} if with_ids else item
+
+    survey = {"type": "ComplexItem", "complexItemType": "survey", "version": 5,
+              "TransectStyleComplexItem": {"Items": [simple(16, 2 + k, 39.5 + k * 1e-4)
+                                                     for k in range(3)]}}  # fmt: skip
+    items = [simple(22, 1), survey, simple(16, 9, 39.51, -121.61), jump]
+    mission = {"version": 2, "firmwareType": firmware, "plannedHomePosition": [39.5, -121.6, 300],
+               "items": items}  # fmt: skip
+    return json.dumps({"fileType": "Plan", "version": 1, "mission": mission,
+                       "geoFence": {"version": 2, "polygons": [], "circles": []},
+                       "rallyPoints": {"version": 2, "points": []}})  # fmt: skip
+
+
+def _do_jump(target, seq=10):
+    return {"type": "SimpleItem", "command": 177, "frame": 2, "autoContinue": True,
+            "doJumpId": seq, "params": [target, 2, 0, 0, 0, 0, 0]}  # fmt: skip
+
+
+@pytest.mark.parametrize(("flavour", "first_seq"), [("ardupilot", 1), ("px4", 0)])
+def test_do_jump_names_its_target_by_doJumpId_wherever_complex_items_moved_it(flavour, first_seq):
+    plan = plan_from_json(_jump_plan(flavour, _do_jump(9)))
+    jump = plan.mission[-1]
+    target = plan.mission[int(jump.param1)]
+    assert jump.command == 177 and int(jump.param1) == first_seq + 4  # take-off, 3 survey items
+    assert (target.command, target.lat_deg) == (16, pytest.approx(39.51))
+    assert plan_from_json(plan_to_json(plan)) == plan  # written back as its doJumpId
+
+
+def test_do_jump_to_a_doJumpId_no_item_has_is_refused_by_name():
+    with pytest.raises(PlanError, match="DO_JUMP target 7: no item has that doJumpId") as err:
+        plan_from_json(_jump_plan("ardupilot", _do_jump(7)), source="j.plan")
+    assert "item 3" in str(err.value)
+    assert err.value.result == MissionResult.INVALID_PARAM1
+
+
+def test_a_plan_without_doJumpIds_keeps_do_jump_targets_as_written():
+    jump = {k: v for k, v in _do_jump(3).items() if k != "doJumpId"}
+    plan = plan_from_json(_jump_plan("ardupilot", jump, with_ids=False))
+    assert plan.mission[-1].param1 == 3.0

@@ -9,6 +9,7 @@ scans), the test says so; our reader still reads it.
 
 from __future__ import annotations
 
+import json
 import math
 import socket
 import threading
@@ -52,9 +53,12 @@ def vehicle(request):
     thread.join(timeout=5)
 
 
-def _fields(item) -> tuple:
+def _fields(item, mask_jump_target: bool = False) -> tuple:
+    """What a vehicle stores of ``item``; a DO_JUMP's target left out if asked."""
     params = tuple("nan" if math.isnan(p) else round(p, 5) for p in
                    (item.param1, item.param2, item.param3, item.param4))  # fmt: skip
+    if mask_jump_target and item.command == 177:
+        params = params[1:]
     return (int(item.command), int(item.frame), params, int(item.x), int(item.y),
             round(float(item.z), 3), int(item.autocontinue))  # fmt: skip
 
@@ -89,8 +93,13 @@ def _flavour(vehicle) -> str:
     return vehicle[0].config.flavour
 
 
-#: .plan files MAVSDK reads, and those it refuses although QGroundControl writes them
-MAVSDK_READS = ["qgc_survey.plan", "good.plan"]
+#: .plan files MAVSDK reads, and those it refuses although QGroundControl writes them.
+#: ``qgc_survey.plan``'s doJumpIds were saved when its survey had more items (its DO_JUMP
+#: names doJumpId 22, now item 12); ``qgc_survey_saved.plan`` is the same plan as QGC saves
+#: it (doJumpId = the item's sequence number).
+MAVSDK_READS = ["qgc_survey.plan", "qgc_survey_saved.plan", "good.plan"]
+#: MAVSDK ignores doJumpId and takes a DO_JUMP's param1 as written; QGC follows doJumpId
+DO_JUMP_WRITTEN_FOR_ANOTHER_SEQUENCE = {"qgc_survey.plan"}
 MAVSDK_REFUSES = {
     "qgc_old_format_fence_v1.plan": "MAVSDK requires geoFence version 2 and 7 params per item",
     "qgc_corridor_px4.plan": "MAVSDK imports only 'survey' complex items",
@@ -107,7 +116,26 @@ def test_vehicle_holds_what_mavsdk_imports_from_a_qgc_plan(vehicle, name):
         held, imported = held[1:], imported[1:]
     else:
         held = held[1:] if plan.flavour == "ardupilot" else held
-    assert [_fields(i) for i in held] == [_fields(i) for i in imported]
+    masked = name in DO_JUMP_WRITTEN_FOR_ANOTHER_SEQUENCE
+    if masked:
+        jumps = [k for k, i in enumerate(held) if i.command == 177]
+        assert jumps and all(held[k].param1 != imported[k].param1 for k in jumps)
+    assert [_fields(i, masked) for i in held] == [_fields(i, masked) for i in imported]
+
+
+def test_do_jump_targets_follow_doJumpId_when_a_survey_expands():
+    """QGC loads a DO_JUMP's target by doJumpId: the item named, wherever it now is."""
+    for name in ("qgc_survey.plan", "qgc_survey_saved.plan"):
+        plan = read_mission_file(DATA / name)
+        doc = json.loads((DATA / name).read_text())
+        written = next(i for i in doc["mission"]["items"] if i.get("command") == 177)
+        named = next(i for i in doc["mission"]["items"]
+                     if i.get("doJumpId") == written["params"][0])  # fmt: skip
+        jump = next(i for i in plan.mission if i.command == 177)
+        target = plan.mission[int(jump.param1)]
+        assert (target.command, target.lat_deg, target.lon_deg) == pytest.approx(
+            (named["command"], named["params"][4], named["params"][5])
+        )
 
 
 @pytest.mark.parametrize("name", sorted(MAVSDK_REFUSES))
