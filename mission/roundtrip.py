@@ -13,6 +13,10 @@ Where a radio differs from TCP's congested network (it loses frames, it is not c
   average. It is still timed from the first transmission, an over-estimate, and joins the
   window below, so a round trip that grew beyond the timeout lifts the window's minimum and
   with it the estimate (no sample of a grown round trip would ever be clean otherwise).
+  Before the first clean sample it bounds the round trip: the timeout becomes 1.5 times its
+  delay, at most doubled at a time (RFC 6298 keeps its backed-off timeout for the same
+  reason), so on a link slower than ``initial_s`` the next message is answered before it is
+  resent and gives the first sample (otherwise every message would be resent, none timed).
 - An answer to a message sent once may come late because the *peer* retransmitted its
   half (the vehicle re-requests on its own timer when its request was lost): that sample
   measures the peer's timer, not the link, and fed back it would lift our timer above the
@@ -30,6 +34,8 @@ __all__ = ["WINDOW", "RoundTrip"]
 
 #: recent samples whose minimum bounds the plausible round trip
 WINDOW = 8
+#: before the first clean sample, an ambiguous answer sets the timeout to this times its delay
+_KARN_MARGIN = 1.5
 _ALPHA, _BETA, _K = 1 / 8, 1 / 4, 4
 
 
@@ -52,8 +58,13 @@ class RoundTrip:
 
     def observe(self, elapsed_s: float, transmissions: int = 1) -> None:
         """An answer ``elapsed_s`` after the first of ``transmissions`` sends of a message."""
-        if elapsed_s < 0 or (self.srtt is None and transmissions > 1):
-            return  # no estimate is better than an ambiguous first one
+        if elapsed_s < 0:
+            return
+        if self.srtt is None and transmissions > 1:  # no estimate beats an ambiguous first one,
+            # but the round trip is at most this: wait longer until an answer is clean
+            grown = min(_KARN_MARGIN * elapsed_s, 2 * self.initial_s)  # at most doubled
+            self.initial_s = min(max(self.initial_s, grown), self.max_s)
+            return
         self.recent.append(elapsed_s)
         floor = min(self.recent)
         bound = 2 * floor + self.granularity_s
@@ -74,5 +85,6 @@ class RoundTrip:
         return min(max(base * (1 + retries / 2), self.min_s), self.max_s)
 
     def duplicate_window(self) -> float:
-        """A request for what was sent less than this ago was sent before it could arrive."""
-        return max(self.srtt or 0.0, self.min_s)
+        """A request for what was sent less than this ago was sent before it could arrive
+        (before any sample: the initial timeout, which bounds the round trip)."""
+        return max(self.initial_s if self.srtt is None else self.srtt, self.min_s)

@@ -66,3 +66,20 @@ def test_a_round_trip_that_really_grew_is_learned_within_the_window():
         rt.observe(0.6, transmissions=3)  # every answer ambiguous, all of them late
     assert rt.srtt == pytest.approx(0.6)
     assert rt.timeout() > 0.6
+
+
+def test_an_ambiguous_first_answer_lifts_the_timeout_until_a_clean_sample():
+    """A link slower than the initial timeout: every message would be resent and none timed."""
+    rtt = RoundTrip(initial_s=0.25)
+    rtt.observe(0.6, transmissions=3)  # answered after two resends: ambiguous, at most 0.6 s
+    assert rtt.srtt is None
+    assert rtt.timeout() == pytest.approx(0.5)  # 1.5 x 0.6, but at most doubled at a time
+    rtt.observe(0.6, transmissions=2)
+    assert rtt.timeout() == pytest.approx(0.9)  # now above the round trip: the next is clean
+    rtt.observe(0.6, transmissions=1)
+    assert rtt.srtt == pytest.approx(0.6)
+    assert rtt.duplicate_window() == pytest.approx(0.6)
+
+
+def test_before_any_sample_the_duplicate_window_is_the_initial_timeout():
+    assert RoundTrip(initial_s=0.25).duplicate_window() == pytest.approx(0.25)

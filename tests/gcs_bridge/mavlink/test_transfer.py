@@ -161,10 +161,12 @@ def test_upload_resends_items_but_gives_up_after_a_retry_budget():
 
 def test_upload_progress_resets_the_retry_count():
     upload, _, clock = make_upload(waypoints(3), config=BUDGET)
+    heartbeat = from_vehicle(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3))
     upload.start()
     for seq in range(3):
         for _ in range(BUDGET.max_retries):
             expire(upload, clock)
+            upload.handle(heartbeat)  # answers come only after 5 resends: the timer backs off
         upload.handle(request(seq))
     upload.handle(ack(ACCEPTED))
     assert upload.outcome.ok
