@@ -187,15 +187,19 @@ def _mission_item(r: _Reader, raw: Any, seq: int, index: int) -> MissionItem:
     return item
 
 
+#: what to do with a complex item QGroundControl stores without its mission items
+_UPLOAD_WITH_QGC = (
+    "upload the plan with QGroundControl, then save the vehicle's mission as "
+    "WPL (MAVProxy 'wp save', Mission Planner 'Save WP File') and use that file"
+)
 #: complex items QGroundControl stores without their mission items, which it regenerates
 _GENERATED = {
-    "StructureScan": "QGroundControl stores a structure scan without its items and "
-    "regenerates them from the polygon, layers and camera; open and save it in "
-    "QGroundControl as a survey, or export its mission as WPL",
-    "fwLandingPattern": "QGroundControl generates a fixed-wing landing pattern's items; "
-    "it is not stored in the file",
-    "vtolLandingPattern": "QGroundControl generates a VTOL landing pattern's items; "
-    "it is not stored in the file",
+    "StructureScan": "QGroundControl stores a structure scan without its items (it "
+    f"regenerates them from the polygon, layers and camera): {_UPLOAD_WITH_QGC}",
+    "fwLandingPattern": "QGroundControl stores a fixed-wing landing pattern without its items "
+    f"(it generates them): {_UPLOAD_WITH_QGC}",
+    "vtolLandingPattern": "QGroundControl stores a VTOL landing pattern without its items "
+    f"(it generates them): {_UPLOAD_WITH_QGC}",
 }
 _TRANSECT = ("survey", "CorridorScan")
 

@@ -193,3 +193,12 @@ def test_a_plan_without_doJumpIds_keeps_do_jump_targets_as_written():
     jump = {k: v for k, v in _do_jump(3).items() if k != "doJumpId"}
     plan = plan_from_json(_jump_plan("ardupilot", jump, with_ids=False))
     assert plan.mission[-1].param1 == 3.0
+
+
+def test_a_structure_scan_is_refused_in_one_line_that_says_what_to_do():
+    with pytest.raises(PlanError) as err:
+        read_plan(DATA / "structure_scan.plan")
+    message = str(err.value)
+    assert "\n" not in message
+    assert "stores a structure scan without its items" in message
+    assert "save the vehicle's mission as WPL" in message
