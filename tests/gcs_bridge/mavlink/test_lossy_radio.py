@@ -109,6 +109,27 @@ def test_fence_upload_through_a_lossy_radio_is_verified():
     assert _upload_through_radio("ardupilot", 0.3, 7, items, MissionType.FENCE) == items
 
 
+def test_a_slow_radio_is_timed_not_flooded():
+    """300 ms each way, longer than the first timeout: only what goes before the first clean
+    round trip is resent, then the timer follows the 0.6 s round trip."""
+    items = _mission(6, "ardupilot")
+    with (
+        _simulated_vehicle("ardupilot") as (port, _vehicle),
+        radio_process(port, 0.0, latency_s=0.3) as radio,
+    ):
+        station = _station(radio)
+        try:
+            sent = station.upload(1, items, MissionType.MISSION)
+            again = station.upload(1, items, MissionType.MISSION)
+            rtt = station.round_trip(1)
+        finally:
+            station.close()
+    assert sent.ok and again.ok
+    assert sent.retries <= 3  # MISSION_COUNT and perhaps item 0, before any clean sample
+    assert again.retries == 0
+    assert rtt.srtt == pytest.approx(0.6, abs=0.05)
+
+
 def test_upload_gives_up_only_when_the_vehicle_is_gone():
     with _simulated_vehicle("ardupilot") as (port, _vehicle), radio_process(port) as radio:
         station = _station(radio)
