@@ -459,7 +459,11 @@ class Download(_Transfer):
         self._moved_at = 0.0
 
     def _begin(self) -> None:
+        self._from_the_list()
+
+    def _from_the_list(self) -> None:
         self._moved_at = self._clock.now()
+        self._items.clear()
         self._step = Step.REQUEST_LIST
         self._request_list()
 
@@ -467,11 +471,8 @@ class Download(_Transfer):
         """From the list again: a vehicle may serve items only in order from a new list
         (MAVSDK's server does, and abandons a download silently after 5 copies of one item)."""
         self.restarts += 1
-        self._moved_at = self._clock.now()
-        self._items.clear()
         self._retries = 0
-        self._step = Step.REQUEST_LIST
-        self._request_list()
+        self._from_the_list()
 
     def _request_list(self) -> None:
         msg = mavlink.MAVLink_mission_request_list_message(
