@@ -395,7 +395,9 @@ class Upload(_Transfer):
         self._send_count()
 
     def _backoff(self) -> int:
-        return self._turns  # a burst resends at one pace; each quiet turn backs it off
+        if self._step is Step.SEND_COUNT:
+            return self._retries  # nothing heard of this upload yet: back off every resend
+        return self._turns  # a burst of items keeps one pace; each quiet turn backs it off
 
     @property
     def _all_sent(self) -> bool:
