@@ -40,6 +40,7 @@ __all__ = [
     "RolloutPolicy",
     "SearchInfo",
     "Tree",
+    "best_action",
     "random_rollout",
 ]
 
@@ -116,6 +117,14 @@ class SearchInfo:
     def best_q(self) -> float:
         seen = self.visits > 0
         return float(self.q[seen].max()) if seen.any() else math.nan
+
+
+def best_action(info: SearchInfo) -> int:
+    """The recommended action: the root action of highest Q among those visited."""
+    if len(info.actions) == 0:
+        raise ValueError("the root state has no valid action")
+    q = np.where(info.visits > 0, info.q, -np.inf)
+    return int(info.actions[int(np.argmax(q))])
 
 
 class Tree:
@@ -217,10 +226,7 @@ class MCTS(Generic[S]):
             visits=tree.edge_n[edges].copy(),
             q=tree.edge_q[edges].copy(),
         )
-        if len(info.actions) == 0:
-            raise ValueError("the root state has no valid action")
-        q = np.where(info.visits > 0, info.q, -np.inf)
-        return int(info.actions[int(np.argmax(q))]), info
+        return best_action(info), info
 
     def _simulate(self, tree: Tree, state: S) -> int:
         """One iteration: select, expand, roll out, back up. Returns the depth reached."""

@@ -45,7 +45,8 @@ import numpy as np
 from planners import constants
 from planners.asr import ASRConfig, action_ids, admitted_cells, decode
 from planners.keepout import Feasible
-from planners.mcts import MCTS, MCTSConfig
+from planners.mcts import MCTS, MCTSConfig, SearchInfo, best_action
+from planners.suppression_uct import COMPILED_REWARDS, CompiledSearch, SearchTables
 from sim import fire
 from sim.drops import Drop, drop_cells
 from sim.episode import View
@@ -64,6 +65,7 @@ __all__ = [
 
 REWARDS = ("ldm", "gdm", "immediate")
 Bounds = tuple[int, int, int, int]
+_CHUNK = 50  # iterations per compiled call when a time limit is checked between them
 
 
 _PAPER = constants.PAPER["suppression"]
@@ -161,6 +163,7 @@ class SuppressionModel:
         self._cell_cache: dict[tuple[Drop, Bounds], tuple[np.ndarray, np.ndarray]] = {}
         self._crops: dict[tuple[int, int, Bounds], FireState] = {}
         self._suppressions: dict[tuple[Any, ...], Suppression] = {}
+        self._reference_sums: dict[tuple[int, ...], np.ndarray] = {}
 
     def _cells(self, drop: Drop, bounds: Bounds) -> tuple[np.ndarray, np.ndarray]:
         key = (drop, bounds)
@@ -187,8 +190,25 @@ class SuppressionModel:
         return len(self._actions[0])
 
     def actions(self, state: SuppressionState) -> np.ndarray:
-        d = len(state.drops)
+        return self.actions_at(len(state.drops))
+
+    def actions_at(self, d: int) -> np.ndarray:
+        """The action ids of the d-th drop of a path (none past the search depth)."""
         return self._actions[d] if d < len(self._actions) else np.zeros(0, dtype=np.int64)
+
+    def half_width(self, kind: int) -> int:
+        """L's half-width around a drop of type ``kind``: its reach plus window_scale * RO."""
+        return self._reach[kind] + math.ceil(self.config.window_scale * self.config.rollout_depth)
+
+    def reference_sums(self, d: int, drop: Drop) -> np.ndarray:
+        """LDM: the reference's sum over the window L of ``drop`` as the d-th drop, per
+        future (the reward's first term when no other drop reaches the window)."""
+        r0, r1, c0, c1 = _window(drop, self.half_width(drop.kind), self.scenario.shape)
+        sums = self._reference_sums.get((d, r0, r1, c0, c1))
+        if sums is None:
+            sums = np.array([float(np.sum(ref[r0:r1, c0:c1])) for ref in self.reference[d]])
+            self._reference_sums[(d, r0, r1, c0, c1)] = sums
+        return sums
 
     def step(
         self, state: SuppressionState, action: int, rng: np.random.Generator
@@ -228,16 +248,15 @@ class SuppressionModel:
             reference = float(np.sum(geo.value * out.burning[0][geo.local]))
             suppressed = out.burning[1]
         else:
-            r0, r1, c0, c1 = geo.inner
-            reference = float(np.sum(self.reference[d][j, r0:r1, c0:c1]))
+            reference = float(self.reference_sums(d, drop)[j])
             suppressed = self._roll(start, outer, (drop,), rng).burning
         return reference - float(np.sum(geo.value * suppressed[geo.local]))
 
     def _window_geometry(self, drop: Drop) -> _Geometry:
         """L (inner) and L plus RO cells (outer) around a drop, and L's place in outer."""
-        cfg, sc = self.config, self.scenario
-        ro = cfg.rollout_depth
-        half = self._reach[drop.kind] + math.ceil(cfg.window_scale * ro)
+        sc = self.scenario
+        ro = self.config.rollout_depth
+        half = self.half_width(drop.kind)
         inner = _window(drop, half, sc.shape)
         outer = _window(drop, half + ro, sc.shape)
         r0, r1, c0, c1 = inner
@@ -395,8 +414,7 @@ class SuppressionPlanner:
                                      self.config, self.rng, companions=drops, admit=admit)
             if model.n_actions == 0:
                 break  # no drop this helicopter may make: it holds, and so do the rest
-            search = MCTS(model, self._budget(start), self.rng, clock=self.clock)
-            action, info = search.search(model.root())
+            action, info = self._search(model, self._budget(start))
             drops = (*drops, decode(action, self.scenario))
             iterations += info.iterations
             q = info.best_q
@@ -410,6 +428,22 @@ class SuppressionPlanner:
             "suppression_q": round(q, 3),
             "suppression_time_s": round(self.clock() - start, 6),
         }
+
+    def _search(self, model: SuppressionModel, cfg: MCTSConfig) -> tuple[int, SearchInfo]:
+        """UCT over ``model``: compiled for LDM and GDM (:mod:`planners.suppression_uct`,
+        the same search draw for draw), in chunks of iterations between which the time limit
+        is checked (one chunk when there is none); the Python MCTS for immediate suppression."""
+        if self.config.reward not in COMPILED_REWARDS:
+            return MCTS(model, cfg, self.rng, clock=self.clock).search(model.root())
+        started = self.clock()
+        search = CompiledSearch(SearchTables.of(model), cfg, self.rng)
+        chunk = cfg.iterations if cfg.time_limit_s is None else _CHUNK
+        while search.iterations < cfg.iterations:
+            search.run(min(chunk, cfg.iterations - search.iterations))
+            if cfg.time_limit_s is not None and self.clock() - started >= cfg.time_limit_s:
+                break
+        info = search.info(self.clock() - started)
+        return best_action(info), info
 
     def _budget(self, start: float) -> MCTSConfig:
         cfg = self.config.mcts

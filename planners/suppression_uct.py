@@ -1,0 +1,407 @@
+"""The suppression search compiled: open-loop UCT over :class:`SuppressionModel` in numba.
+
+:class:`planners.mcts.MCTS` over :class:`planners.suppression.SuppressionModel` is the
+readable definition; this is the same search, iteration for iteration and draw for draw
+(tests/planners/test_suppression_uct.py checks the root statistics are equal and that the
+generator ends in the same state), for the LDM and GDM rewards. The tree's parallel arrays,
+selection, expansion, roll-out, backup and every step's reward (the window crop, the stamps
+of earlier drops with their partial cells sampled, the suppression maps, the RO-minute roll
+of :func:`sim.fire._propagate_kernel`, the sums) run in one compiled call per chunk of
+iterations instead of Python per step. The model enters as the arrays it built once per
+decision (:meth:`SearchTables.of`): its sampled futures of each drop, its action lists, the
+drop types' cells and reaches, and for LDM the reference grid's sum over each candidate
+drop's window (taken by numpy, as the Python step takes it, so every reward is the same
+float). The resources are whole numbers, so the sums over ``resources * burning`` are exact
+in any order (checked when the tables are built). Random choices draw through
+:mod:`sim.pcg64` (``rng.integers``, ``rng.random``), in the Python search's order.
+
+The immediate-suppression reward (a binomial draw per step, and cheap) stays with the
+Python search.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from planners.asr import decode
+from planners.mcts import MCTSConfig, SearchInfo
+from sim.fire import _propagate_kernel
+from sim.pcg64 import NEXT_DOUBLE, integers, state_address
+
+__all__ = ["COMPILED_REWARDS", "CompiledSearch", "SearchTables"]
+
+#: the reward models the compiled search serves (the code of each in :data:`_REWARD`)
+COMPILED_REWARDS = ("ldm", "gdm")
+_REWARD = {"ldm": 0, "gdm": 1}
+
+
+@dataclass(frozen=True)
+class SearchTables:
+    """One decision's model as arrays (see the module docstring); shapes in the comments."""
+
+    reward: int  # 0 LDM, 1 GDM
+    fut_b: np.ndarray  # (depth, futures, H, W) bool: the sampled fire at each drop
+    fut_f: np.ndarray  # (depth, futures, H, W) int16
+    fut_i: np.ndarray  # (depth, futures, H, W) bool
+    q: np.ndarray  # (8, H, W): 1 - p of the decision's minute
+    value: np.ndarray  # (H, W) resources
+    actions: np.ndarray  # (depth, max actions) action ids, listed as the model lists them
+    n_actions: np.ndarray  # (depth,)
+    ref_sum: np.ndarray  # (depth, futures, max actions): LDM reference summed over L
+    full: np.ndarray  # (kinds, max cells, 2) offsets of each drop type's full cells
+    n_full: np.ndarray  # (kinds,)
+    partial: np.ndarray  # (kinds, max cells, 2)
+    n_partial: np.ndarray  # (kinds,)
+    half: np.ndarray  # (kinds,) L's half-width per drop type
+    companions: np.ndarray  # (n, 3) row, col, kind of the drops already chosen this minute
+    ints: np.ndarray  # alpha, rollout_depth, n_types, gamma_full, gamma_partial
+    p_partial: float
+
+    @classmethod
+    def of(cls, model: Any) -> SearchTables:
+        """The arrays of a :class:`planners.suppression.SuppressionModel`."""
+        cfg, sc = model.config, model.scenario
+        if cfg.reward not in COMPILED_REWARDS:
+            raise ValueError(f"the compiled search serves {COMPILED_REWARDS}, not {cfg.reward!r}")
+        if not np.array_equal(sc.resources, np.round(sc.resources)):
+            raise ValueError("the compiled sums need whole-number resources")
+        depth = len(model.futures)
+        lists = [model.actions_at(d) for d in range(depth)]
+        width = max(1, max(len(a) for a in lists))
+        actions = np.zeros((depth, width), np.int64)
+        for d, a in enumerate(lists):
+            actions[d, : len(a)] = a
+        n_types = len(sc.suppression.drops)
+        ref_sum = np.zeros((depth, cfg.futures, width))
+        if cfg.reward == "ldm":
+            for d, a in enumerate(lists):
+                for k, action in enumerate(a):
+                    ref_sum[d, :, k] = model.reference_sums(d, decode(int(action), sc))
+        specs = sc.suppression.drops
+        cells = max(1, max(max(len(s.full), len(s.partial)) for s in specs))
+        full = np.zeros((n_types, cells, 2), np.int64)
+        partial = np.zeros((n_types, cells, 2), np.int64)
+        for k, s in enumerate(specs):
+            full[k, : len(s.full)] = s.full
+            partial[k, : len(s.partial)] = s.partial
+        spec = sc.suppression
+        comp = np.array([(x.row, x.col, x.kind) for x in model.companions],
+                        np.int64).reshape(-1, 3)
+        return cls(
+            reward=_REWARD[cfg.reward],
+            fut_b=np.stack([f.burning for f in model.futures]),
+            fut_f=np.stack([f.fuel for f in model.futures]),
+            fut_i=np.stack([f.ignited for f in model.futures]),
+            q=np.ascontiguousarray(model.q, np.float64),
+            value=np.ascontiguousarray(sc.resources, np.float64),
+            actions=actions,
+            n_actions=np.array([len(a) for a in lists], np.int64),
+            ref_sum=ref_sum,
+            full=full,
+            n_full=np.array([len(s.full) for s in specs], np.int64),
+            partial=partial,
+            n_partial=np.array([len(s.partial) for s in specs], np.int64),
+            half=np.array([model.half_width(k) for k in range(n_types)], np.int64),
+            companions=comp,
+            ints=np.array([model.alpha, cfg.rollout_depth, n_types, spec.gamma_full,
+                           spec.gamma_partial], np.int64),
+            p_partial=float(spec.p_partial),
+        )
+
+
+class CompiledSearch:
+    """One decision's tree; ``run(k)`` adds k iterations, ``result()`` reads the root."""
+
+    def __init__(self, tables: SearchTables, config: MCTSConfig, rng: np.random.Generator
+                 ) -> None:
+        self.tables = tables
+        self.config = config
+        self._rng = rng  # kept alive: the compiled code holds its state address
+        self.state = state_address(rng)
+        cap = config.iterations + 1
+        widest = int(tables.n_actions[1:].max()) if len(tables.n_actions) > 1 else 0
+        n_edges = int(tables.n_actions[0]) + cap * widest
+        self.nodes = np.zeros((4, cap), dtype=np.int64)  # n, depth, first edge, edge count
+        self.nodes[3] = -1
+        self.edge_i = np.zeros((3, n_edges), dtype=np.int64)  # action index, n, child
+        self.edge_f = np.zeros((2, n_edges))  # q, reward
+        self.counts = np.array([1, 0], dtype=np.int64)  # nodes, edges
+        self.iterations = 0
+        self.deepest = 0
+
+    def run(self, k: int) -> None:
+        t, cfg = self.tables, self.config
+        deepest = _run(
+            k, self.nodes, self.edge_i, self.edge_f, self.counts, t.reward, t.fut_b, t.fut_f,
+            t.fut_i, t.q, t.value, t.actions, t.n_actions, t.ref_sum, t.full, t.n_full,
+            t.partial, t.n_partial, t.half, t.companions, t.ints, t.p_partial, cfg.depth,
+            cfg.discount, cfg.exploration, self.state,
+        )
+        self.iterations += k
+        self.deepest = max(self.deepest, int(deepest))
+
+    def info(self, time_s: float) -> SearchInfo:
+        first, count = int(self.nodes[2, 0]), max(int(self.nodes[3, 0]), 0)
+        edges = slice(first, first + count)
+        return SearchInfo(
+            iterations=self.iterations,
+            depth=self.deepest,
+            time_s=time_s,
+            actions=self.tables.actions[0, self.edge_i[0, edges]],
+            visits=self.edge_i[1, edges].copy(),
+            q=self.edge_f[0, edges].copy(),
+        )
+
+
+@numba.njit(cache=True, nogil=True)
+def _cells_in(off, n, row, col, r0, r1, c0, c1, out):
+    """A drop's cells (offsets from its aim) inside [r0, r1) x [c0, c1), in window
+    coordinates and in the order of its spec: the count written to ``out``."""
+    k = 0
+    for i in range(n):
+        r, c = row + off[i, 0], col + off[i, 1]
+        if r0 <= r < r1 and c0 <= c < c1:
+            out[k, 0], out[k, 1] = r - r0, c - c0
+            k += 1
+    return k
+
+
+@numba.njit(cache=False, nogil=True)
+def _stamp(drops, n_drops, full, n_full, partial, n_partial, r0, r1, c0, c1, burning, fuel,
+           p_partial, gamma_full, gamma_partial, buf, state):
+    """SuppressionModel._crop's stamps: each drop's cells put out (a partial cell when its
+    draw is >= P_partial) and their fuel cut, in the drops' order; fuel floored at 0."""
+    for x in range(n_drops):
+        row, col, kind = drops[x, 0], drops[x, 1], drops[x, 2]
+        nf = _cells_in(full[kind], n_full[kind], row, col, r0, r1, c0, c1, buf)
+        for i in range(nf):
+            burning[buf[i, 0], buf[i, 1]] = False
+            fuel[buf[i, 0], buf[i, 1]] -= gamma_full
+        npart = _cells_in(partial[kind], n_partial[kind], row, col, r0, r1, c0, c1, buf)
+        for i in range(npart):
+            if NEXT_DOUBLE(state) >= p_partial:
+                burning[buf[i, 0], buf[i, 1]] = False
+            fuel[buf[i, 0], buf[i, 1]] -= gamma_partial
+    for i in range(burning.shape[0]):
+        for j in range(burning.shape[1]):
+            if fuel[i, j] < 0:
+                fuel[i, j] = 0
+
+
+@numba.njit(cache=True, nogil=True)
+def _suppress(drops, lo, hi, full, n_full, partial, n_partial, r0, r1, c0, c1, delta, beta,
+              m, p_partial, gamma_full, gamma_partial, buf):
+    """delta and beta of ``drops[lo:hi]`` on map ``m`` (SuppressionModel._suppression)."""
+    for x in range(lo, hi):
+        row, col, kind = drops[x, 0], drops[x, 1], drops[x, 2]
+        nf = _cells_in(full[kind], n_full[kind], row, col, r0, r1, c0, c1, buf)
+        for i in range(nf):
+            delta[m, buf[i, 0], buf[i, 1]] = 0.0
+            beta[m, buf[i, 0], buf[i, 1]] += gamma_full
+        npart = _cells_in(partial[kind], n_partial[kind], row, col, r0, r1, c0, c1, buf)
+        for i in range(npart):
+            delta[m, buf[i, 0], buf[i, 1]] *= p_partial
+            beta[m, buf[i, 0], buf[i, 1]] += gamma_partial
+
+
+@numba.njit(cache=True, nogil=True)
+def _touches(drops, lo, hi, full, n_full, partial, n_partial, r0, r1, c0, c1, buf):
+    """Whether any of ``drops[lo:hi]`` has a cell in the window (SuppressionModel._overlap)."""
+    for x in range(lo, hi):
+        row, col, kind = drops[x, 0], drops[x, 1], drops[x, 2]
+        if _cells_in(full[kind], n_full[kind], row, col, r0, r1, c0, c1, buf):
+            return True
+        if _cells_in(partial[kind], n_partial[kind], row, col, r0, r1, c0, c1, buf):
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _value_sum(value, burning, m, r0, r1, c0, c1, o0, o2):
+    """sum of value * burning over L [r0, r1) x [c0, c1), burning a map of the outer window
+    whose corner is (o0, o2); exact for whole-number values."""
+    total = 0.0
+    for i in range(r0, r1):
+        for j in range(c0, c1):
+            if burning[m, i - o0, j - o2]:
+                total += value[i, j]
+    return total
+
+
+@numba.njit(cache=False, nogil=True)
+def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, ref_sum, full,
+            n_full, partial, n_partial, half, ints, p_partial, buf, state):
+    """SuppressionModel.reward of the drop ``drops[n_comp + d]`` at step d in future j.
+
+    ``drops`` holds the companions, then the path's d earlier drops, then this one; ``k`` is
+    the drop's index in the actions of depth d (its LDM reference sums)."""
+    alpha, ro, gamma_full, gamma_partial = ints[0], ints[1], ints[3], ints[4]
+    rows, cols = value.shape
+    me = n_comp + d
+    row, col, kind = drops[me, 0], drops[me, 1], drops[me, 2]
+    n_stamped = me if d > 0 else 0  # companions and the path's drops, stamped at d > 0
+    if reward_kind == 1:  # GDM: the whole grid
+        r0, r1, c0, c1 = 0, rows, 0, cols
+        o0, o1, o2, o3 = 0, rows, 0, cols
+    else:
+        h = half[kind]
+        r0, r1 = max(0, row - h), min(rows, row + h + 1)
+        c0, c1 = max(0, col - h), min(cols, col + h + 1)
+        o0, o1 = max(0, row - h - ro), min(rows, row + h + ro + 1)
+        o2, o3 = max(0, col - h - ro), min(cols, col + h + ro + 1)
+    hh, ww = o1 - o0, o3 - o2
+    start_b = fut_b[d, j, o0:o1, o2:o3].copy()
+    start_f = fut_f[d, j, o0:o1, o2:o3].copy()
+    start_i = fut_i[d, j, o0:o1, o2:o3].copy()
+    if n_stamped:
+        _stamp(drops, n_stamped, full, n_full, partial, n_partial, o0, o1, o2, o3, start_b,
+               start_f, p_partial, gamma_full, gamma_partial, buf, state)
+    qw = q[:, o0:o1, o2:o3]
+    n_now = n_comp if d == 0 else 0  # the companions fall with this drop at d = 0
+    if reward_kind == 1:
+        delta = np.ones((1, hh, ww))
+        beta = np.zeros((1, hh, ww), np.int16)
+        _suppress(drops, 0, n_now, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
+                  beta, 0, p_partial, gamma_full, gamma_partial, buf)
+        _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
+                  beta, 0, p_partial, gamma_full, gamma_partial, buf)
+        out, _, _ = _propagate_kernel(start_b.reshape(1, hh, ww), start_f.reshape(1, hh, ww),
+                                      start_i.reshape(1, hh, ww), qw, alpha, delta, beta, True,
+                                      ro, state)
+        return -_value_sum(value, out, 0, 0, rows, 0, cols, 0, 0)
+    # others: the stamped drops at d > 0, the companions at d = 0
+    n_others = n_stamped if d > 0 else n_now
+    if n_others and _touches(drops, 0, n_others, full, n_full, partial, n_partial, o0, o1, o2,
+                             o3, buf):
+        both_b = np.empty((2, hh, ww), np.bool_)
+        both_f = np.empty((2, hh, ww), np.int16)
+        both_i = np.empty((2, hh, ww), np.bool_)
+        for m in range(2):
+            both_b[m] = start_b
+            both_f[m] = start_f
+            both_i[m] = start_i
+        delta = np.ones((2, hh, ww))
+        beta = np.zeros((2, hh, ww), np.int16)
+        for m in range(2):
+            _suppress(drops, 0, n_now, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
+                      beta, m, p_partial, gamma_full, gamma_partial, buf)
+        _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
+                  beta, 1, p_partial, gamma_full, gamma_partial, buf)
+        out, _, _ = _propagate_kernel(both_b, both_f, both_i, qw, alpha, delta, beta, True, ro,
+                                      state)
+        reference = _value_sum(value, out, 0, r0, r1, c0, c1, o0, o2)
+        return reference - _value_sum(value, out, 1, r0, r1, c0, c1, o0, o2)
+    delta = np.ones((1, hh, ww))
+    beta = np.zeros((1, hh, ww), np.int16)
+    _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta, beta,
+              0, p_partial, gamma_full, gamma_partial, buf)
+    out, _, _ = _propagate_kernel(start_b.reshape(1, hh, ww), start_f.reshape(1, hh, ww),
+                                  start_i.reshape(1, hh, ww), qw, alpha, delta, beta, True, ro,
+                                  state)
+    return ref_sum[d, j, k] - _value_sum(value, out, 0, r0, r1, c0, c1, o0, o2)
+
+
+@numba.njit(cache=False, nogil=True)
+def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, value, actions,
+         n_actions, ref_sum, full, n_full, partial, n_partial, half, companions, ints,
+         p_partial, depth, discount, exploration, state):
+    """k iterations of MCTS._simulate, open loop; returns the deepest node depth reached."""
+    n_types, cols = ints[2], value.shape[1]
+    n_futures = fut_b.shape[1]
+    n_levels = actions.shape[0]
+    n_comp = companions.shape[0]
+    drops = np.empty((n_comp + depth, 3), np.int64)  # companions, then the path's drops
+    drops[:n_comp] = companions
+    buf = np.empty((max(full.shape[1], partial.shape[1]), 2), np.int64)
+    path = np.empty(depth + 1, np.int64)
+    deepest = 0
+    for _ in range(k):
+        node, n_path, tail, j = 0, 0, 0.0, -1
+        for level in range(depth):
+            if nodes[3, node] < 0:  # list the node's actions as edges
+                n_act = n_actions[level] if level < n_levels else 0
+                first = counts[1]
+                for i in range(n_act):
+                    edge_i[0, first + i] = i
+                    edge_i[1, first + i] = 0
+                    edge_i[2, first + i] = -1
+                    edge_f[0, first + i] = 0.0
+                    edge_f[1, first + i] = 0.0
+                nodes[2, node] = first
+                nodes[3, node] = n_act
+                counts[1] = first + n_act
+            first, count = nodes[2, node], nodes[3, node]
+            if count == 0:
+                break
+            # select: an unvisited edge at random (in edge order), else the UCB maximum
+            edge, n_unv = first, 0
+            for e in range(first, first + count):
+                if edge_i[1, e] == 0:
+                    n_unv += 1
+            if n_unv:
+                pick = integers(state, n_unv)
+                for e in range(first, first + count):
+                    if edge_i[1, e] == 0:
+                        if pick == 0:
+                            edge = e
+                            break
+                        pick -= 1
+            else:
+                log_n = math.log(max(nodes[0, node], 1))
+                edge, best = first, -np.inf
+                for e in range(first, first + count):
+                    ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
+                    if ucb > best:
+                        edge, best = e, ucb
+            path[n_path] = edge
+            n_path += 1
+            # the step: the future drawn at the first, then the drop's reward
+            if j < 0:
+                j = integers(state, n_futures)
+            a = edge_i[0, edge]
+            flat, kind = divmod(actions[level, a], n_types)
+            drops[n_comp + level, 0], drops[n_comp + level, 1] = divmod(flat, cols)
+            drops[n_comp + level, 2] = kind
+            edge_f[1, edge] = _reward(level, j, drops, n_comp, a, reward_kind, fut_b, fut_f,
+                                      fut_i, q, value, ref_sum, full, n_full, partial,
+                                      n_partial, half, ints, p_partial, buf, state)
+            child = edge_i[2, edge]
+            if child < 0:  # expand, then roll out to the horizon
+                child = counts[0]
+                counts[0] = child + 1
+                nodes[0, child] = 0
+                nodes[1, child] = level + 1
+                nodes[3, child] = -1
+                edge_i[2, edge] = child
+                weight = 1.0
+                for d in range(level + 1, depth):
+                    n_act = n_actions[d] if d < n_levels else 0
+                    if n_act == 0:
+                        break
+                    ra = integers(state, n_act)
+                    flat, kind = divmod(actions[d, ra], n_types)
+                    drops[n_comp + d, 0], drops[n_comp + d, 1] = divmod(flat, cols)
+                    drops[n_comp + d, 2] = kind
+                    tail += weight * _reward(d, j, drops, n_comp, ra, reward_kind, fut_b, fut_f,
+                                             fut_i, q, value, ref_sum, full, n_full, partial,
+                                             n_partial, half, ints, p_partial, buf, state)
+                    weight *= discount
+                node = child
+                break
+            node = child
+        # back up the discounted return along the path
+        g = tail
+        nodes[0, 0] += 1
+        for i in range(n_path - 1, -1, -1):
+            e = path[i]
+            g = edge_f[1, e] + discount * g
+            edge_i[1, e] += 1
+            edge_f[0, e] += (g - edge_f[0, e]) / edge_i[1, e]
+            nodes[0, edge_i[2, e]] += 1
+        deepest = max(deepest, nodes[1, node])
+    return deepest
