@@ -8,8 +8,10 @@ episodes (uncertainty + LDM, 1000 iterations, no time limit), seeds 2 and 3, the
 minutes, after a warm-up episode that compiles the kernels (compilation excluded). A
 round's figure is the mean of ``surveillance_time_s`` (and of ``suppression_time_s``) over
 its decisions, as timeline.csv records them; the speed-up is the reference's over ours,
-per round, and the headline is the median over rounds. Alternating rounds in one run
-keeps the shared machine's load (2 cores, other jobs) out of the ratio as far as possible.
+per round, and the headline is the median over rounds (``planner_speed_vs_reference`` for
+surveillance, ``suppression_speed_vs_reference`` for suppression, one run for both).
+Alternating rounds in one run keeps the shared machine's load (2 cores, other jobs) out of
+the ratio as far as possible.
 """
 
 from __future__ import annotations
@@ -86,5 +88,9 @@ def run(quick: bool = False) -> list[Result]:
         f"{extra['suppression_mean_s']:.4f} s ({p:.2f}x, goal 2.5x), against {REFERENCE} "
         f"in alternating rounds of one run"
     )
-    return [Result("planner_speed_vs_reference", "ratio", ratios["surveillance_time_s"],
-                   goal=GOALS["surveillance_time_s"], extra=extra)]
+    return [
+        Result("planner_speed_vs_reference", "ratio", ratios["surveillance_time_s"],
+               goal=GOALS["surveillance_time_s"], extra=extra),
+        Result("suppression_speed_vs_reference", "ratio", ratios["suppression_time_s"],
+               goal=GOALS["suppression_time_s"], extra=extra),
+    ]

@@ -33,6 +33,7 @@ TITLES = {
     "surveillance_decision": "surveillance decision, 1000 iterations, depth 3, cold",
     "suppression_decision": "suppression decision, LDM, 1000 iterations, RO 10, cold",
     "planner_speed_vs_reference": "in-episode surveillance speed-up over 20f39de",
+    "suppression_speed_vs_reference": "in-episode suppression speed-up over 20f39de",
     "mission_upload_10": "mission upload, 10 items",
     "mission_upload_100": "mission upload, 100 items",
     "mission_upload_100_loss30": "100 items at 30 % loss both ways",
