@@ -113,11 +113,14 @@ class HierarchicalPlanner:
         surveillance, drones = self.surveillance, view.drones
         if surveillance is None or drones is None:
             return None
+        judged: dict[tuple[AOA, ...], bool] = {}  # drops flown along the same axes share it
 
         def clearable(drops: tuple[Drop, ...]) -> bool:
-            aoas = [axis_of_advance(d, view.scenario) for d in drops]
-            rules = surveillance.rules_for(view.t, aoas, view.next_drop_t, view.lost)
-            return rules is None or not rules.keepouts or rules.clearable(*drones)
+            aoas = tuple(axis_of_advance(d, view.scenario) for d in drops)
+            if aoas not in judged:
+                rules = surveillance.rules_for(view.t, aoas, view.next_drop_t, view.lost)
+                judged[aoas] = rules is None or not rules.keepouts or rules.clearable(*drones)
+            return judged[aoas]
 
         return clearable
 
