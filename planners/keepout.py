@@ -28,6 +28,7 @@ keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airs
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable
@@ -48,7 +49,7 @@ from sim.airspace import (
     valid_moves,
 )
 from sim.drops import AOA, Drop
-from sim.scenario import Scenario
+from sim.scenario import AirspaceSpec, Scenario
 
 __all__ = ["ESCAPE_SLOPE", "HOVER", "Feasible", "MoveRules"]
 
@@ -92,7 +93,7 @@ class MoveRules:
 
     def joint_actions(self, p1: Position, p2: Position, depth: int) -> list[int]:
         """The joint moves of :func:`sim.airspace.valid_joint_actions` these rules allow."""
-        valid = valid_joint_actions(p1, p2, self.scenario.airspace)
+        valid = list(_valid_joint(p1, p2, self.scenario.airspace))
         if not self.binds(depth):
             return valid
         ok1, ok2 = self.moves(p1, 0, depth), self.moves(p2, 1, depth)
@@ -170,6 +171,13 @@ class MoveRules:
         if hit is None:
             hit = self._memo[key] = _leaves(p, q, self.keepouts, self.scenario)
         return hit
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _valid_joint(p1: Position, p2: Position, spec: AirspaceSpec) -> tuple[int, ...]:
+    """valid_joint_actions, kept: the feasibility check of every candidate drop asks it of
+    the same cells again and again."""
+    return tuple(valid_joint_actions(p1, p2, spec))
 
 
 #: where along a leaving path its distance to the axes is checked (numpy.linspace's points)
