@@ -255,55 +255,63 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
         o0, o1 = max(0, row - h - ro), min(rows, row + h + ro + 1)
         o2, o3 = max(0, col - h - ro), min(cols, col + h + ro + 1)
     hh, ww = o1 - o0, o3 - o2
-    start_b = fut_b[d, j, o0:o1, o2:o3].copy()
-    start_f = fut_f[d, j, o0:o1, o2:o3].copy()
-    start_i = fut_i[d, j, o0:o1, o2:o3].copy()
-    if n_stamped:
-        _stamp(drops, n_stamped, full, n_full, partial, n_partial, o0, o1, o2, o3, start_b,
-               start_f, p_partial, gamma_full, gamma_partial, buf, state)
-    qw = q[:, o0:o1, o2:o3]
     n_now = n_comp if d == 0 else 0  # the companions fall with this drop at d = 0
-    if reward_kind == 1:
-        delta = np.ones((1, hh, ww))
-        beta = np.zeros((1, hh, ww), np.int16)
-        _suppress(drops, 0, n_now, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
-                  beta, 0, p_partial, gamma_full, gamma_partial, buf)
-        _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
-                  beta, 0, p_partial, gamma_full, gamma_partial, buf)
-        out, _, _ = _propagate_kernel(start_b.reshape(1, hh, ww), start_f.reshape(1, hh, ww),
-                                      start_i.reshape(1, hh, ww), qw, alpha, delta, beta, True,
-                                      ro, state)
-        return -_value_sum(value, out, 0, 0, rows, 0, cols, 0, 0)
-    # others: the stamped drops at d > 0, the companions at d = 0
-    n_others = n_stamped if d > 0 else n_now
-    if n_others and _touches(drops, 0, n_others, full, n_full, partial, n_partial, o0, o1, o2,
-                             o3, buf):
-        both_b = np.empty((2, hh, ww), np.bool_)
-        both_f = np.empty((2, hh, ww), np.int16)
-        both_i = np.empty((2, hh, ww), np.bool_)
-        for m in range(2):
-            both_b[m] = start_b
-            both_f[m] = start_f
-            both_i[m] = start_i
-        delta = np.ones((2, hh, ww))
-        beta = np.zeros((2, hh, ww), np.int16)
-        for m in range(2):
-            _suppress(drops, 0, n_now, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
-                      beta, m, p_partial, gamma_full, gamma_partial, buf)
-        _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta,
-                  beta, 1, p_partial, gamma_full, gamma_partial, buf)
-        out, _, _ = _propagate_kernel(both_b, both_f, both_i, qw, alpha, delta, beta, True, ro,
-                                      state)
-        reference = _value_sum(value, out, 0, r0, r1, c0, c1, o0, o2)
-        return reference - _value_sum(value, out, 1, r0, r1, c0, c1, o0, o2)
-    delta = np.ones((1, hh, ww))
-    beta = np.zeros((1, hh, ww), np.int16)
+    n_others = n_stamped if d > 0 else n_now  # the other drops of the minute or the path
+    # LDM with another drop in the window: map 0 the reference with the others, map 1 this
+    # drop too; otherwise one map (one kernel call site below: it compiles once)
+    two = reward_kind == 0 and n_others > 0 and _touches(
+        drops, 0, n_others, full, n_full, partial, n_partial, o0, o1, o2, o3, buf)
+    n_maps = 2 if two else 1
+    maps_b = np.empty((n_maps, hh, ww), np.bool_)
+    maps_f = np.empty((n_maps, hh, ww), np.int16)
+    maps_i = np.empty((n_maps, hh, ww), np.bool_)
+    maps_b[0] = fut_b[d, j, o0:o1, o2:o3]
+    maps_f[0] = fut_f[d, j, o0:o1, o2:o3]
+    maps_i[0] = fut_i[d, j, o0:o1, o2:o3]
+    if n_stamped:
+        _stamp(drops, n_stamped, full, n_full, partial, n_partial, o0, o1, o2, o3, maps_b[0],
+               maps_f[0], p_partial, gamma_full, gamma_partial, buf, state)
+    if two:
+        maps_b[1], maps_f[1], maps_i[1] = maps_b[0], maps_f[0], maps_i[0]
+    delta = np.ones((n_maps, hh, ww))
+    beta = np.zeros((n_maps, hh, ww), np.int16)
+    if reward_kind == 1 or two:  # GDM: the companions' suppression too; LDM: on both maps
+        for m in range(n_maps):
+            _suppress(drops, 0, n_now, full, n_full, partial, n_partial, o0, o1, o2, o3,
+                      delta, beta, m, p_partial, gamma_full, gamma_partial, buf)
     _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta, beta,
-              0, p_partial, gamma_full, gamma_partial, buf)
-    out, _, _ = _propagate_kernel(start_b.reshape(1, hh, ww), start_f.reshape(1, hh, ww),
-                                  start_i.reshape(1, hh, ww), qw, alpha, delta, beta, True, ro,
-                                  state)
-    return ref_sum[d, j, k] - _value_sum(value, out, 0, r0, r1, c0, c1, o0, o2)
+              n_maps - 1, p_partial, gamma_full, gamma_partial, buf)
+    out, _, _ = _propagate_kernel(maps_b, maps_f, maps_i, q[:, o0:o1, o2:o3], alpha, delta,
+                                  beta, True, ro, state)
+    suppressed = _value_sum(value, out, n_maps - 1, r0, r1, c0, c1, o0, o2)
+    if reward_kind == 1:
+        return -suppressed
+    if two:
+        return _value_sum(value, out, 0, r0, r1, c0, c1, o0, o2) - suppressed
+    return ref_sum[d, j, k] - suppressed
+
+
+@numba.njit(cache=False, nogil=True)
+def _select(edge_i, edge_f, node_n, first, count, exploration, state):
+    """An unvisited edge at random (in edge order), else the UCB maximum (first of ties)."""
+    n_unv = 0
+    for e in range(first, first + count):
+        if edge_i[1, e] == 0:
+            n_unv += 1
+    if n_unv:
+        pick = integers(state, n_unv)
+        for e in range(first, first + count):
+            if edge_i[1, e] == 0:
+                if pick == 0:
+                    return e
+                pick -= 1
+    log_n = math.log(max(node_n, 1))
+    edge, best = first, -np.inf
+    for e in range(first, first + count):
+        ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
+        if ucb > best:
+            edge, best = e, ucb
+    return edge
 
 
 @numba.njit(cache=False, nogil=True)
@@ -322,54 +330,47 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
     deepest = 0
     for _ in range(k):
         node, n_path, tail, j = 0, 0, 0.0, -1
-        for level in range(depth):
-            if nodes[3, node] < 0:  # list the node's actions as edges
+        in_tree, weight, edge = True, 1.0, 0
+        for level in range(depth):  # the tree's steps, then (after expanding) the roll-out's
+            if in_tree:
+                if nodes[3, node] < 0:  # list the node's actions as edges
+                    n_act = n_actions[level] if level < n_levels else 0
+                    first = counts[1]
+                    for i in range(n_act):
+                        edge_i[0, first + i] = i
+                        edge_i[1, first + i] = 0
+                        edge_i[2, first + i] = -1
+                        edge_f[0, first + i] = 0.0
+                        edge_f[1, first + i] = 0.0
+                    nodes[2, node] = first
+                    nodes[3, node] = n_act
+                    counts[1] = first + n_act
+                first, count = nodes[2, node], nodes[3, node]
+                if count == 0:
+                    break
+                edge = _select(edge_i, edge_f, nodes[0, node], first, count, exploration,
+                               state)
+                path[n_path] = edge
+                n_path += 1
+                a = edge_i[0, edge]
+            else:  # the roll-out policy: a uniformly random valid action
                 n_act = n_actions[level] if level < n_levels else 0
-                first = counts[1]
-                for i in range(n_act):
-                    edge_i[0, first + i] = i
-                    edge_i[1, first + i] = 0
-                    edge_i[2, first + i] = -1
-                    edge_f[0, first + i] = 0.0
-                    edge_f[1, first + i] = 0.0
-                nodes[2, node] = first
-                nodes[3, node] = n_act
-                counts[1] = first + n_act
-            first, count = nodes[2, node], nodes[3, node]
-            if count == 0:
-                break
-            # select: an unvisited edge at random (in edge order), else the UCB maximum
-            edge, n_unv = first, 0
-            for e in range(first, first + count):
-                if edge_i[1, e] == 0:
-                    n_unv += 1
-            if n_unv:
-                pick = integers(state, n_unv)
-                for e in range(first, first + count):
-                    if edge_i[1, e] == 0:
-                        if pick == 0:
-                            edge = e
-                            break
-                        pick -= 1
-            else:
-                log_n = math.log(max(nodes[0, node], 1))
-                edge, best = first, -np.inf
-                for e in range(first, first + count):
-                    ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
-                    if ucb > best:
-                        edge, best = e, ucb
-            path[n_path] = edge
-            n_path += 1
-            # the step: the future drawn at the first, then the drop's reward
-            if j < 0:
+                if n_act == 0:
+                    break
+                a = integers(state, n_act)
+            if j < 0:  # the step: the future drawn at the first, then the drop's reward
                 j = integers(state, n_futures)
-            a = edge_i[0, edge]
             flat, kind = divmod(actions[level, a], n_types)
             drops[n_comp + level, 0], drops[n_comp + level, 1] = divmod(flat, cols)
             drops[n_comp + level, 2] = kind
-            edge_f[1, edge] = _reward(level, j, drops, n_comp, a, reward_kind, fut_b, fut_f,
-                                      fut_i, q, value, ref_sum, full, n_full, partial,
-                                      n_partial, half, ints, p_partial, buf, state)
+            reward = _reward(level, j, drops, n_comp, a, reward_kind, fut_b, fut_f, fut_i, q,
+                             value, ref_sum, full, n_full, partial, n_partial, half, ints,
+                             p_partial, buf, state)
+            if not in_tree:
+                tail += weight * reward
+                weight *= discount
+                continue
+            edge_f[1, edge] = reward
             child = edge_i[2, edge]
             if child < 0:  # expand, then roll out to the horizon
                 child = counts[0]
@@ -378,21 +379,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
                 nodes[1, child] = level + 1
                 nodes[3, child] = -1
                 edge_i[2, edge] = child
-                weight = 1.0
-                for d in range(level + 1, depth):
-                    n_act = n_actions[d] if d < n_levels else 0
-                    if n_act == 0:
-                        break
-                    ra = integers(state, n_act)
-                    flat, kind = divmod(actions[d, ra], n_types)
-                    drops[n_comp + d, 0], drops[n_comp + d, 1] = divmod(flat, cols)
-                    drops[n_comp + d, 2] = kind
-                    tail += weight * _reward(d, j, drops, n_comp, ra, reward_kind, fut_b, fut_f,
-                                             fut_i, q, value, ref_sum, full, n_full, partial,
-                                             n_partial, half, ints, p_partial, buf, state)
-                    weight *= discount
-                node = child
-                break
+                in_tree = False
             node = child
         # back up the discounted return along the path
         g = tail
