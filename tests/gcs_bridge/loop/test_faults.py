@@ -147,7 +147,9 @@ def test_a_refused_upload_is_retried_reported_and_the_drone_observes_from_where_
         for v in vehicles:
             v.close()
     mav = summary(tmp_path)["mavlink"]
-    assert vehicles[1].refused == 3 * mav["upload_failures"] > 0  # three attempts each
+    # three attempts each; under load an attempt's MISSION_COUNT may also be resent (the DENIED
+    # came after the adaptive timeout), so the vehicle can see more counts than attempts
+    assert vehicles[1].refused >= 3 * mav["upload_failures"] > 0
     assert mav["upload_retries"] == 2 * mav["upload_failures"]
     events = {r["t_min"]: r.get("mavlink_events", "") for r in result.timeline}
     refused = [t for t, e in events.items() if "vehicle 2 keeps its last mission" in e]
