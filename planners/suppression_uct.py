@@ -21,13 +21,13 @@ Python search.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numba
 import numpy as np
 
+from planners._uct import backup, select
 from planners.asr import decode
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
@@ -292,29 +292,6 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
 
 
 @numba.njit(cache=False, nogil=True)
-def _select(edge_i, edge_f, node_n, first, count, exploration, state):
-    """An unvisited edge at random (in edge order), else the UCB maximum (first of ties)."""
-    n_unv = 0
-    for e in range(first, first + count):
-        if edge_i[1, e] == 0:
-            n_unv += 1
-    if n_unv:
-        pick = integers(state, n_unv)
-        for e in range(first, first + count):
-            if edge_i[1, e] == 0:
-                if pick == 0:
-                    return e
-                pick -= 1
-    log_n = math.log(max(node_n, 1))
-    edge, best = first, -np.inf
-    for e in range(first, first + count):
-        ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
-        if ucb > best:
-            edge, best = e, ucb
-    return edge
-
-
-@numba.njit(cache=False, nogil=True)
 def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, value, actions,
          n_actions, ref_sum, full, n_full, partial, n_partial, half, companions, ints,
          p_partial, depth, discount, exploration, state):
@@ -348,7 +325,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
                 first, count = nodes[2, node], nodes[3, node]
                 if count == 0:
                     break
-                edge = _select(edge_i, edge_f, nodes[0, node], first, count, exploration,
+                edge = select(edge_i, edge_f, nodes[0, node], first, count, exploration,
                                state)
                 path[n_path] = edge
                 n_path += 1
@@ -381,14 +358,6 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
                 edge_i[2, edge] = child
                 in_tree = False
             node = child
-        # back up the discounted return along the path
-        g = tail
-        nodes[0, 0] += 1
-        for i in range(n_path - 1, -1, -1):
-            e = path[i]
-            g = edge_f[1, e] + discount * g
-            edge_i[1, e] += 1
-            edge_f[0, e] += (g - edge_f[0, e]) / edge_i[1, e]
-            nodes[0, edge_i[2, e]] += 1
+        backup(path, n_path, tail, discount, edge_i, edge_f, nodes)
         deepest = max(deepest, nodes[1, node])
     return deepest

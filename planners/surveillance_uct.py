@@ -32,6 +32,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from planners._uct import backup, select
 from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
 from sim.pcg64 import integers, state_address
@@ -413,7 +414,6 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
     seen = np.empty((2 * depth * max(1, pic_count.max()), 5))  # the path's pictures
     path = np.empty(depth + 1, dtype=np.int64)
     buf = np.empty(N_JOINT, dtype=np.int64)
-    unvisited = np.empty(N_JOINT, dtype=np.int64)
     deepest = 0
     for _ in range(k):
         node = 0
@@ -438,21 +438,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
             first, count = nodes[2, node], nodes[3, node]
             if count == 0:
                 break
-            # select: an unvisited edge at random, else the UCB maximum (first of ties)
-            n_unv = 0
-            for e in range(first, first + count):
-                if edge_i[1, e] == 0:
-                    unvisited[n_unv] = e
-                    n_unv += 1
-            if n_unv:
-                edge = unvisited[integers(state, n_unv)]
-            else:
-                log_n = math.log(max(nodes[0, node], 1))
-                edge, best = first, -np.inf
-                for e in range(first, first + count):
-                    ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
-                    if ucb > best:
-                        edge, best = e, ucb
+            edge = select(edge_i, edge_f, nodes[0, node], first, count, exploration, state)
             path[n_path] = edge
             n_path += 1
             a = edge_i[0, edge]
@@ -496,15 +482,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
             n_seen = _append(seen, n_seen, windows, s2, n2)
             c1, c2 = nodes[4, child], nodes[5, child]
             node = child
-        # back up the discounted return along the path
-        g = tail
-        nodes[0, 0] += 1
-        for i in range(n_path - 1, -1, -1):
-            e = path[i]
-            g = edge_f[1, e] + discount * g
-            edge_i[1, e] += 1
-            edge_f[0, e] += (g - edge_f[0, e]) / edge_i[1, e]
-            nodes[0, edge_i[2, e]] += 1
+        backup(path, n_path, tail, discount, edge_i, edge_f, nodes)
         deepest = max(deepest, nodes[1, node])
     return deepest
 

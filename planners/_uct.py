@@ -1,0 +1,54 @@
+"""The two steps the compiled UCT searches share (planners.surveillance_uct and
+planners.suppression_uct): selection at a node and the backup of a path.
+
+Both work on the parallel-array tree those modules lay out: ``edge_i[0 | 1 | 2, e]`` = action,
+visits, child node; ``edge_f[0 | 1, e]`` = mean return Q, the step's reward; ``nodes[0, n]`` =
+the node's visits. They make the choices and the float updates of :class:`planners.mcts.MCTS`
+(``_select`` and the backup of ``_simulate``), draw for draw through :mod:`sim.pcg64`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from sim.pcg64 import integers
+
+
+@numba.njit(cache=False, nogil=True)
+def select(edge_i, edge_f, node_n, first, count, exploration, state):
+    """Edges ``first .. first + count - 1``: an unvisited one at random (in edge order), else
+    the UCB maximum (first of ties)."""
+    n_unv = 0
+    for e in range(first, first + count):
+        if edge_i[1, e] == 0:
+            n_unv += 1
+    if n_unv:
+        pick = integers(state, n_unv)
+        for e in range(first, first + count):
+            if edge_i[1, e] == 0:
+                if pick == 0:
+                    return e
+                pick -= 1
+    log_n = math.log(max(node_n, 1))
+    edge, best = first, -np.inf
+    for e in range(first, first + count):
+        ucb = edge_f[0, e] + exploration * math.sqrt(log_n / edge_i[1, e])
+        if ucb > best:
+            edge, best = e, ucb
+    return edge
+
+
+@numba.njit(cache=False, nogil=True)
+def backup(path, n_path, tail, discount, edge_i, edge_f, nodes):
+    """Back the discounted return up the path's edges (``tail``: the roll-out's return)."""
+    g = tail
+    nodes[0, 0] += 1
+    for i in range(n_path - 1, -1, -1):
+        e = path[i]
+        g = edge_f[1, e] + discount * g
+        edge_i[1, e] += 1
+        edge_f[0, e] += (g - edge_f[0, e]) / edge_i[1, e]
+        nodes[0, edge_i[2, e]] += 1
