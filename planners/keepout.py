@@ -29,20 +29,22 @@ keep-out or a held drone the planner's moves are exactly those of :mod:`sim.airs
 from __future__ import annotations
 
 import functools
-import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+
+import numba
+import numpy as np
 
 from sim.airspace import (
     MOVES,
     N_MOVES,
     Position,
     centre_on_fire_grid,
-    distance_to_aoa_m,
+    inside,
     joint_index,
     move,
-    path_distance_to_aoa_m,
+    path_distance,
     segment_distance,
     split_joint,
     valid_joint_actions,
@@ -114,25 +116,72 @@ class MoveRules:
         key = ("clear", p[:2])
         hit = self._memo.get(key)
         if hit is None:
-            hit = self._memo[key] = min(
-                distance_to_aoa_m(p, a, self.scenario) for a in self.keepouts
-            ) >= self.band_m
+            x, y = centre_on_fire_grid(p, self.scenario)
+            metres = _clearance(x, y, self.axes(), self.scenario.cell_m)
+            hit = self._memo[key] = metres >= self.band_m
         return hit
 
     def clearable(self, p1: Position, p2: Position, depth: int = 0) -> bool:
         """Whether the drones at ``p1``, ``p2`` before the move at ``depth`` can both be out of
-        the band at ``until_depth`` (the drop minute) by moves these rules allow, apart."""
-        if depth >= self.until_depth:
-            return self.clear(p1) and self.clear(p2)
+        the band at ``until_depth`` (the drop minute) by moves these rules allow, apart.
+
+        The recursion over :meth:`joint_actions` (True when both are clear, at the drop minute
+        or before it, as their allowed moves then keep them clear) is decided per drone: it is
+        True exactly when, for some k up to the moves left, each drone has a path of k allowed
+        moves ending clear (:meth:`clear_paths`) and the two paths never end a move in one cell.
+        For while the keep-outs bind, a joint move is allowed when each drone's move is and the
+        two end apart (the drones are coupled in nothing else); the two fallbacks of
+        joint_actions cannot change it: keeping only the joint moves from which both can clear
+        (when there are any) leaves ``any`` as it was, and the hover-hover of a pair with no
+        allowed joint move stays where it is, so all it can reach is that both are clear now.
+        """
         if self.clear(p1) and self.clear(p2):
-            return True  # their allowed moves keep them out of the band
-        key = ("joint", p1, p2, depth)
-        if key not in self._memo:
-            self._memo[key] = any(
-                self.clearable(*self.after(p1, p2, a), depth + 1)
-                for a in self.joint_actions(p1, p2, depth)
+            return True
+        key = ("clearable", p1, p2, depth)
+        hit = self._memo.get(key)
+        if hit is None:
+            # the paths of a drone in the band, and a search of the other's for one apart
+            (a, i), (b, j) = ((p2, 1), (p1, 0)) if self.clear(p1) else ((p1, 0), (p2, 1))
+            hit = self._memo[key] = any(
+                self._clear_apart(b, j, path)
+                for k in range(1, self.until_depth - depth + 1)
+                for path in self.clear_paths(a, i, k)
             )
-        return self._memo[key]
+        return hit
+
+    def clear_paths(self, p: Position, drone: int, k: int) -> Iterator[tuple[Position, ...]]:
+        """Drone ``drone``'s paths (the cells after each move) of ``k`` moves from ``p`` that the
+        keep-outs bind, by moves these rules allow, that end clear of the band (the moves a
+        keep-out allows are the same at every depth it binds), generated as needed."""
+        if k == 0:
+            if self.clear(p):
+                yield ()
+            return
+        for q in self.steps(p, drone, self.until_depth - k):
+            for rest in self.clear_paths(q, drone, k - 1):
+                yield (q, *rest)
+
+    def _clear_apart(self, p: Position, drone: int, other: tuple[Position, ...]) -> bool:
+        """Whether drone ``drone`` at ``p`` has a path of ``len(other)`` allowed moves that ends
+        clear and never ends a move in the cell the other drone's path ``other`` ends it in."""
+        if not other:
+            return self.clear(p)
+        return any(
+            q != other[0] and self._clear_apart(q, drone, other[1:])
+            for q in self.steps(p, drone, self.until_depth - len(other))
+        )
+
+    def steps(self, p: Position, drone: int, depth: int) -> tuple[Position, ...]:
+        """Where the moves drone ``drone`` at ``p`` may make at ``depth`` take it in the airspace
+        (a held drone's hover too, as :func:`sim.airspace.valid_joint_actions` asks), hover
+        first: a drone clear of the band usually stays so by hovering."""
+        key = ("steps", p, self.held[drone], self.fenced(depth))
+        hit = self._memo.get(key)
+        if hit is None:
+            spec = self.scenario.airspace
+            ends = (move(p, m) for m in sorted(self.moves(p, drone, depth), key=_hover_first))
+            hit = self._memo[key] = tuple(q for q in ends if inside(q, spec))
+        return hit
 
     def moves(self, p: Position, drone: int, depth: int) -> set[int]:
         """The single moves drone ``drone`` at ``p`` may make at ``depth``."""
@@ -147,20 +196,19 @@ class MoveRules:
         return hit
 
     def _fenced_moves(self, p: Position) -> set[int]:
-        sc = self.scenario
-        everything = set(valid_moves(p, sc.airspace))
+        ends = {m: move(p, m) for m in valid_moves(p, self.scenario.airspace)}
         if self.clear(p):
-            return {m for m in everything if self.path_clearance(p, move(p, m)) >= self.band_m}
-        out = {m for m in everything if move(p, m)[:2] != p[:2] and self.leaves(p, move(p, m))}
-        return out or {m for m in everything if move(p, m)[:2] == p[:2]}
+            return {m for m, q in ends.items() if self.path_clearance(p, q) >= self.band_m}
+        out = {m for m, q in ends.items() if q[:2] != p[:2] and self.leaves(p, q)}
+        return out or {m for m, q in ends.items() if q[:2] == p[:2]}
 
     def path_clearance(self, p: Position, q: Position) -> float:
         key = ("path", p[:2], q[:2])
         hit = self._memo.get(key)
         if hit is None:
-            hit = self._memo[key] = min(
-                path_distance_to_aoa_m(p, q, a, self.scenario) for a in self.keepouts
-            )
+            sc = self.scenario
+            (ar, ac), (br, bc) = centre_on_fire_grid(p, sc), centre_on_fire_grid(q, sc)
+            hit = self._memo[key] = _path_clearance(ar, ac, br, bc, self.axes(), sc.cell_m)
         return hit
 
     def leaves(self, p: Position, q: Position) -> bool:
@@ -169,7 +217,15 @@ class MoveRules:
         key = ("leaves", p[:2], q[:2])
         hit = self._memo.get(key)
         if hit is None:
-            hit = self._memo[key] = _leaves(p, q, self.keepouts, self.scenario)
+            hit = self._memo[key] = _leaves(p, q, self.axes(), self.scenario)
+        return hit
+
+    def axes(self) -> np.ndarray:
+        """The keep-outs' axes as an (n, 2, 2) array, for the compiled leaving test."""
+        hit = self._memo.get(("axes",))
+        if hit is None:
+            axes = np.array(self.keepouts, dtype=np.float64).reshape(-1, 2, 2)
+            hit = self._memo[("axes",)] = axes
         return hit
 
 
@@ -184,12 +240,66 @@ def _valid_joint(p1: Position, p2: Position, spec: AirspaceSpec) -> tuple[int, .
 _FRACTIONS = (*(i * (1.0 / _ESCAPE_SAMPLES) for i in range(_ESCAPE_SAMPLES)), 1.0)
 
 
-def _leaves(p: Position, q: Position, keepouts: tuple[AOA, ...], sc: Scenario) -> bool:
+def _hover_first(m: int) -> tuple[bool, int]:
+    return (m != HOVER, m)
+
+
+def _leaves(p: Position, q: Position, axes: np.ndarray, sc: Scenario) -> bool:
     (ar, ac), (br, bc) = centre_on_fire_grid(p, sc), centre_on_fire_grid(q, sc)
     dr, dc = br - ar, bc - ac
-    d = [
-        min(segment_distance((ar + f * dr, ac + f * dc), *axis) for axis in keepouts)
-        for f in _FRACTIONS
-    ]
     need = ESCAPE_SLOPE * (math.sqrt(dr * dr + dc * dc) / _ESCAPE_SAMPLES) * sc.cell_m - 1e-9
-    return all((d1 - d0) * sc.cell_m >= need for d0, d1 in itertools.pairwise(d))
+    return _farther_all_along(ar, ac, dr, dc, axes, sc.cell_m, need)
+
+
+_FRACTION_ARRAY = np.array(_FRACTIONS)
+
+
+@numba.njit(cache=True, nogil=True)
+def _farther_all_along(
+    ar: float, ac: float, dr: float, dc: float, axes: np.ndarray, cell_m: float, need: float
+) -> bool:
+    """Whether the distance to the nearest axis at each of ``_FRACTIONS`` along the path
+    (ar, ac) + f (dr, dc) grows by ``need`` (metres) from each point to the next; the same
+    float arithmetic as in Python, sample for sample (no fast-math, so nothing is fused)."""
+    previous = 0.0
+    for i in range(_FRACTION_ARRAY.shape[0]):
+        f = _FRACTION_ARRAY[i]
+        point = (ar + f * dr, ac + f * dc)
+        nearest = math.inf
+        for j in range(axes.shape[0]):
+            a, b = (axes[j, 0, 0], axes[j, 0, 1]), (axes[j, 1, 0], axes[j, 1, 1])
+            d = segment_distance(point, a, b)
+            if d < nearest:
+                nearest = d
+        if i > 0 and not (nearest - previous) * cell_m >= need:
+            return False
+        previous = nearest
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _clearance(x: float, y: float, axes: np.ndarray, cell_m: float) -> float:
+    """min over the axes of :func:`sim.airspace.distance_to_aoa_m` from the fire-grid point
+    (x, y), metres: its arithmetic, compiled."""
+    nearest = math.inf
+    for j in range(axes.shape[0]):
+        a, b = (axes[j, 0, 0], axes[j, 0, 1]), (axes[j, 1, 0], axes[j, 1, 1])
+        d = cell_m * segment_distance((x, y), a, b)
+        if d < nearest:
+            nearest = d
+    return nearest
+
+
+@numba.njit(cache=True, nogil=True)
+def _path_clearance(
+    ar: float, ac: float, br: float, bc: float, axes: np.ndarray, cell_m: float
+) -> float:
+    """min over the axes of :func:`sim.airspace.path_distance_to_aoa_m` along the fire-grid
+    path (ar, ac) -> (br, bc), metres: its arithmetic, compiled."""
+    nearest = math.inf
+    for j in range(axes.shape[0]):
+        a, b = (axes[j, 0, 0], axes[j, 0, 1]), (axes[j, 1, 0], axes[j, 1, 1])
+        d = cell_m * path_distance((ar, ac), (br, bc), a, b)
+        if d < nearest:
+            nearest = d
+    return nearest

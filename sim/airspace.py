@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba.extending import register_jitable
 
 from sim.scenario import AirspaceSpec, Scenario
 
@@ -20,6 +21,8 @@ DELTAS = np.array(
     dtype=np.int64,
 )
 DELTAS.setflags(write=False)
+#: the same as plain tuples: ``move`` is called millions of times a sweep
+_STEPS = tuple((int(r), int(c), int(lv)) for r, c, lv in DELTAS)
 N_MOVES = len(MOVES)
 N_JOINT = N_MOVES * N_MOVES
 
@@ -27,8 +30,8 @@ Position = tuple[int, int, int]
 
 
 def move(pos: Position, m: int) -> Position:
-    d = DELTAS[m]
-    return (pos[0] + int(d[0]), pos[1] + int(d[1]), pos[2] + int(d[2]))
+    dr, dc, dl = _STEPS[m]
+    return (pos[0] + dr, pos[1] + dc, pos[2] + dl)
 
 
 def inside(pos: Position, spec: AirspaceSpec) -> bool:
@@ -77,6 +80,7 @@ def distance_m(
     return cell_m * float(np.linalg.norm(np.subtract(a, b)))
 
 
+@register_jitable  # a plain Python function, which compiled code may call too
 def segment_distance(
     point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]
 ) -> float:
@@ -113,22 +117,32 @@ def path_distance_to_aoa_m(
 ) -> float:
     """Least horizontal distance (m) from a drone's straight path ``start -> end`` to an axis."""
     a, b = centre_on_fire_grid(start, scenario), centre_on_fire_grid(end, scenario)
-    if _cross(a, b, *aoa):
+    return scenario.cell_m * path_distance(a, b, *aoa)
+
+
+@register_jitable
+def path_distance(
+    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], d: tuple[float, float]
+) -> float:
+    """Least distance between segments ab and cd in the same 2-D units (0 where they cross)."""
+    if _cross(a, b, c, d):
         return 0.0
-    return scenario.cell_m * min(
-        segment_distance(a, *aoa),
-        segment_distance(b, *aoa),
-        segment_distance(aoa[0], a, b),
-        segment_distance(aoa[1], a, b),
+    return min(
+        segment_distance(a, c, d),
+        segment_distance(b, c, d),
+        segment_distance(c, a, b),
+        segment_distance(d, a, b),
     )
 
 
+@register_jitable
 def _cross(
     a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], d: tuple[float, float]
 ) -> bool:
     """Whether segments ab and cd cross at a point inside both (touching is distance 0 anyway)."""
+    return _orient(c, d, a) * _orient(c, d, b) < 0 and _orient(a, b, c) * _orient(a, b, d) < 0
 
-    def orient(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> float:
-        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
 
-    return orient(c, d, a) * orient(c, d, b) < 0 and orient(a, b, c) * orient(a, b, d) < 0
+@register_jitable
+def _orient(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> float:
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planners import make_controller
-from planners.keepout import ESCAPE_SLOPE, HOVER, MoveRules
+from planners.keepout import ESCAPE_SLOPE, HOVER, MoveRules, _leaves
 from planners.mcts import MCTS
 from planners.surveillance import (
     SurveillanceConfig,
@@ -33,6 +33,7 @@ from sim.episode import InProcessFleet, run_episode
 from sim.rng import generator
 from sim.scenario import load_case
 from sim.world import World
+from tests.planners.keepout_reference import ReferenceRules, leaves
 
 BAND = 35.0  # D_m 30 m + the default 5 m margin
 #: the default config with no time limit: a first decision that compiles under load still
@@ -214,6 +215,48 @@ def test_from_a_clearable_state_every_allowed_path_ends_clear_of_the_band(
         p1, p2 = r.after(p1, p2, data.draw(st.sampled_from(acts)))
         assert p1 != p2
     assert r.clear(p1) and r.clear(p2)
+
+
+axes = st.lists(st.tuples(points, points), min_size=1, max_size=3)  # a second drop adds one
+bands = st.one_of(st.just(BAND), st.floats(5.0, 80.0))
+helds = st.tuples(st.booleans(), st.booleans())
+
+
+@settings(max_examples=400, deadline=None)
+@given(p1=cells, p2=cells, aoas=axes, band=bands, until=st.integers(1, 3), held=helds,
+       depth=st.integers(0, 3))  # fmt: skip
+def test_the_per_drone_feasibility_check_gives_the_recursions_verdicts_and_joint_moves(
+    scenario, p1, p2, aoas, band, until, held, depth
+):
+    fast = MoveRules(scenario, tuple(aoas), until, band, held)
+    reference = ReferenceRules(scenario, tuple(aoas), until, band, held)
+    assert fast.clearable(p1, p2, depth) == reference.clearable(p1, p2, depth)
+    assert fast.joint_actions(p1, p2, depth) == reference.joint_actions(p1, p2, depth)
+
+
+@settings(max_examples=300, deadline=None)
+@given(p=cells, m=st.integers(0, 6), aoas=axes)
+def test_the_compiled_geometry_gives_the_same_floats_as_the_airspaces(scenario, p, m, aoas):
+    fast = MoveRules(scenario, tuple(aoas), 2, BAND)
+    reference = ReferenceRules(scenario, tuple(aoas), 2, BAND)
+    q = move(p, m)
+    assert fast.path_clearance(p, q) == reference.path_clearance(p, q)  # bit for bit
+    assert fast.clear(p) == reference.clear(p) and fast.clear(q) == reference.clear(q)
+    assert _leaves(p, q, fast.axes(), scenario) == leaves(p, q, tuple(aoas), scenario)
+    assert fast.moves(p, 0, 0) == reference.moves(p, 0, 0)
+
+
+def test_a_drone_whose_only_way_out_is_blocked_by_a_held_drone_cannot_clear(scenario):
+    """On an axis along the southmost row, with a 15 m band, a drone can only leave north; a
+    held drone in the cell north of it leaves it no joint move (the hover-hover fallback)."""
+    south_edge = ((94.5, -0.5), (94.5, 99.5))
+    drones = ((9, 5, 3), (8, 5, 3))
+    for until in (1, 2, 3):
+        for held, verdict in (((False, True), False), ((False, False), True)):
+            fast = MoveRules(scenario, (south_edge,), until, 15.0, held)
+            reference = ReferenceRules(scenario, (south_edge,), until, 15.0, held)
+            assert fast.moves(drones[0], 0, 0) == {0}  # north only
+            assert fast.clearable(*drones) is reference.clearable(*drones) is verdict
 
 
 class AtOnce:
