@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from sim.airspace import (
     MOVES,
@@ -196,11 +197,27 @@ class MoveRules:
         return hit
 
     def _fenced_moves(self, p: Position) -> set[int]:
+        """From a clear cell, the moves whose path stays clear (``path_clearance``); from one in
+        the band, those leaving it (``leaves``), else the moves that stay over the cell."""
         ends = {m: move(p, m) for m in valid_moves(p, self.scenario.airspace)}
+        ways = self._ways(p)
         if self.clear(p):
-            return {m for m, q in ends.items() if self.path_clearance(p, q) >= self.band_m}
-        out = {m for m, q in ends.items() if q[:2] != p[:2] and self.leaves(p, q)}
+            return {m for m, q in ends.items() if ways[q[:2]]}
+        out = {m for m, q in ends.items() if q[:2] != p[:2] and ways[q[:2]]}
         return out or {m for m, q in ends.items() if q[:2] == p[:2]}
+
+    def _ways(self, p: Position) -> dict[tuple[int, int], bool]:
+        """For the cells over p and beside it: whether a move from p there passes the test of
+        :meth:`_fenced_moves` (``path_clearance`` or ``leaves``), all five in one compiled call."""
+        key = ("ways", p[:2])
+        hit = self._memo.get(key)
+        if hit is None:
+            cells = [(p[0] + dr, p[1] + dc) for dr, dc in _HORIZONTAL]
+            sc = self.scenario
+            centres = np.array([centre_on_fire_grid((r, c, 0), sc) for r, c in cells])
+            ok = _ways(centres, self.axes(), sc.cell_m, self.band_m, self.clear(p))
+            hit = self._memo[key] = dict(zip(cells, ok.tolist(), strict=True))
+        return hit
 
     def path_clearance(self, p: Position, q: Position) -> float:
         key = ("path", p[:2], q[:2])
@@ -240,6 +257,10 @@ def _valid_joint(p1: Position, p2: Position, spec: AirspaceSpec) -> tuple[int, .
 _FRACTIONS = (*(i * (1.0 / _ESCAPE_SAMPLES) for i in range(_ESCAPE_SAMPLES)), 1.0)
 
 
+#: the horizontal steps of the moves: none (hover, ascend, descend), north, south, east, west
+_HORIZONTAL = ((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1))
+
+
 def _hover_first(m: int) -> tuple[bool, int]:
     return (m != HOVER, m)
 
@@ -247,8 +268,32 @@ def _hover_first(m: int) -> tuple[bool, int]:
 def _leaves(p: Position, q: Position, axes: np.ndarray, sc: Scenario) -> bool:
     (ar, ac), (br, bc) = centre_on_fire_grid(p, sc), centre_on_fire_grid(q, sc)
     dr, dc = br - ar, bc - ac
-    need = ESCAPE_SLOPE * (math.sqrt(dr * dr + dc * dc) / _ESCAPE_SAMPLES) * sc.cell_m - 1e-9
-    return _farther_all_along(ar, ac, dr, dc, axes, sc.cell_m, need)
+    return _farther_all_along(ar, ac, dr, dc, axes, sc.cell_m, _need(dr, dc, sc.cell_m))
+
+
+@register_jitable
+def _need(dr: float, dc: float, cell_m: float) -> float:
+    """How much farther (m) each sample of a leaving path (dr, dc) must be than the last."""
+    return ESCAPE_SLOPE * (math.sqrt(dr * dr + dc * dc) / _ESCAPE_SAMPLES) * cell_m - 1e-9
+
+
+@numba.njit(cache=True, nogil=True)
+def _ways(
+    centres: np.ndarray, axes: np.ndarray, cell_m: float, band_m: float, clear: bool
+) -> np.ndarray:
+    """Whether the move from fire-grid point ``centres[0]`` to each of ``centres`` keeps its
+    path clear of the band (from a ``clear`` start) or leaves the band (from inside it: never
+    by staying over the cell, ``centres[0]`` itself)."""
+    ok = np.zeros(centres.shape[0], dtype=np.bool_)
+    ar, ac = centres[0, 0], centres[0, 1]
+    for i in range(centres.shape[0]):
+        br, bc = centres[i, 0], centres[i, 1]
+        if clear:
+            ok[i] = _path_clearance(ar, ac, br, bc, axes, cell_m) >= band_m
+        elif i > 0:
+            dr, dc = br - ar, bc - ac
+            ok[i] = _farther_all_along(ar, ac, dr, dc, axes, cell_m, _need(dr, dc, cell_m))
+    return ok
 
 
 _FRACTION_ARRAY = np.array(_FRACTIONS)
