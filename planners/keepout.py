@@ -199,7 +199,7 @@ class MoveRules:
     def _fenced_moves(self, p: Position) -> set[int]:
         """From a clear cell, the moves whose path stays clear (``path_clearance``); from one in
         the band, those leaving it (``leaves``), else the moves that stay over the cell."""
-        ends = {m: move(p, m) for m in valid_moves(p, self.scenario.airspace)}
+        ends = _ends(p, self.scenario.airspace)
         ways = self._ways(p)
         if self.clear(p):
             return {m for m, q in ends.items() if ways[q[:2]]}
@@ -212,9 +212,8 @@ class MoveRules:
         key = ("ways", p[:2])
         hit = self._memo.get(key)
         if hit is None:
-            cells = [(p[0] + dr, p[1] + dc) for dr, dc in _HORIZONTAL]
             sc = self.scenario
-            centres = np.array([centre_on_fire_grid((r, c, 0), sc) for r, c in cells])
+            cells, centres = _beside(p, sc)
             ok = _ways(centres, self.axes(), sc.cell_m, self.band_m, self.clear(p))
             hit = self._memo[key] = dict(zip(cells, ok.tolist(), strict=True))
         return hit
@@ -251,6 +250,28 @@ def _valid_joint(p1: Position, p2: Position, spec: AirspaceSpec) -> tuple[int, .
     """valid_joint_actions, kept: the feasibility check of every candidate drop asks it of
     the same cells again and again."""
     return tuple(valid_joint_actions(p1, p2, spec))
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def _ends(p: Position, spec: AirspaceSpec) -> dict[int, Position]:
+    """valid_moves and where each takes ``p``, kept as _valid_joint is."""
+    return {m: move(p, m) for m in valid_moves(p, spec)}
+
+
+_BESIDE: dict[tuple[int, int, float, float], tuple[list[tuple[int, int]], np.ndarray]] = {}
+
+
+def _beside(p: Position, sc: Scenario) -> tuple[list[tuple[int, int]], np.ndarray]:
+    """The cells over p and beside it (``_HORIZONTAL``) and their centres on the fire grid,
+    kept (the centres depend on the scenario only through its two cell sizes)."""
+    key = (p[0], p[1], sc.airspace.cell_m, sc.cell_m)
+    hit = _BESIDE.get(key)
+    if hit is None:
+        cells = [(p[0] + dr, p[1] + dc) for dr, dc in _HORIZONTAL]
+        centres = np.array([centre_on_fire_grid((r, c, 0), sc) for r, c in cells])
+        centres.setflags(write=False)
+        hit = _BESIDE[key] = (cells, centres)
+    return hit
 
 
 #: where along a leaving path its distance to the axes is checked (numpy.linspace's points)
