@@ -237,7 +237,7 @@ class MoveRules:
         return hit
 
     def axes(self) -> np.ndarray:
-        """The keep-outs' axes as an (n, 2, 2) array, for the compiled leaving test."""
+        """The keep-outs' axes as an (n, 2, 2) array, for the compiled geometry."""
         hit = self._memo.get(("axes",))
         if hit is None:
             axes = np.array(self.keepouts, dtype=np.float64).reshape(-1, 2, 2)
