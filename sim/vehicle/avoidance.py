@@ -4,6 +4,10 @@ The graph's nodes are the start, the goal and the vertices of every exclusion po
 grown by 1.25 ``margin`` (and of every inclusion polygon shrunk by as much); an edge joins two
 nodes when the segment between them keeps ``0.75 margin`` from every exclusion and inside every
 inclusion. scipy's Dijkstra finds the shortest path.
+
+Every candidate edge is tested against every fence edge in one numpy pass (the vehicle
+routes when a plan or a fence arrives, and answers nothing while it does: a pair at a time,
+two keep-outs took 0.1-0.2 s).
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from mission import point_in_polygon, segment_intersects_polygon
+from mission import point_in_polygon
 from mission.geometry import offset_polygon, segments_intersect
 
 __all__ = ["route"]
@@ -21,16 +25,20 @@ __all__ = ["route"]
 Vec = NDArray[np.float64]
 
 
-def _segment_ok(a: Vec, b: Vec, walls: list[Vec], rooms: list[Vec]) -> bool:
-    if any(segment_intersects_polygon(a, b, w) for w in walls):
-        return False
-    for room in rooms:
-        edges_b = np.roll(room, -1, axis=0)
-        if bool(np.any(segments_intersect(a, b, room, edges_b))):
-            return False
-        if not (point_in_polygon(a, room) and point_in_polygon(b, room)):
-            return False
-    return True
+def _segments_ok(a: Vec, b: Vec, walls: list[Vec], rooms: list[Vec]) -> NDArray[np.bool_]:
+    """Per segment ``a[k] -> b[k]`` (``(P, 2)`` each): whether it stays out of every wall (no
+    edge crossed or touched, not starting inside) and inside every room (no edge crossed,
+    both ends inside)."""
+    ok = np.ones(len(a), dtype=bool)
+    for poly, inside in [(w, False) for w in walls] + [(r, True) for r in rooms]:
+        crosses = segments_intersect(
+            a[:, None, :], b[:, None, :], poly[None, :, :], np.roll(poly, -1, axis=0)[None, :, :]
+        ).any(axis=1)
+        if inside:
+            ok &= ~crosses & point_in_polygon(a, poly) & point_in_polygon(b, poly)
+        else:
+            ok &= ~crosses & ~point_in_polygon(a, poly)
+    return ok
 
 
 def route(
@@ -43,7 +51,7 @@ def route(
     start, goal = np.asarray(start, dtype=float)[:2], np.asarray(goal, dtype=float)[:2]
     walls = [offset_polygon(p, 0.75 * margin) for p in exclusions]
     rooms = [offset_polygon(p, -0.75 * margin) for p in inclusions]
-    if _segment_ok(start, goal, walls, rooms):
+    if _segments_ok(start[None], goal[None], walls, rooms)[0]:
         return [goal]
     nodes = [start, goal]
     for p in exclusions:
@@ -52,16 +60,19 @@ def route(
         nodes.extend(offset_polygon(p, -1.25 * margin))
     pts = np.array(nodes)
     n = len(pts)
+    i, j = np.triu_indices(n, k=1)  # (0, 1), (0, 2), ... (1, 2), ...: row by row
+    first = i == 0
+    ok = np.empty(len(i), dtype=bool)
+    # the start may sit in the braking band: its edges are judged against the bare fence
+    bare = [offset_polygon(p, 0.05) for p in exclusions]
+    ok[first] = _segments_ok(pts[i[first]], pts[j[first]], bare, rooms)
+    ok[~first] = _segments_ok(pts[i[~first]], pts[j[~first]], walls, rooms)
     rows, cols, weights = [], [], []
-    for i in range(n):
-        for j in range(i + 1, n):
-            # the start may sit in the braking band: its edges are judged against the bare fence
-            w = [offset_polygon(p, 0.05) for p in exclusions] if i == 0 else walls
-            if _segment_ok(pts[i], pts[j], w, rooms):
-                d = float(np.linalg.norm(pts[i] - pts[j]))
-                rows += [i, j]
-                cols += [j, i]
-                weights += [d, d]
+    for a, b in zip(i[ok].tolist(), j[ok].tolist(), strict=True):
+        d = float(np.linalg.norm(pts[a] - pts[b]))
+        rows += [a, b]
+        cols += [b, a]
+        weights += [d, d]
     graph = csr_matrix((weights, (rows, cols)), shape=(n, n))
     dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
     if not np.isfinite(dist[1]):
