@@ -69,6 +69,10 @@ T = TypeVar("T")
 class MavlinkFleet:
     """A :class:`sim.episode.Fleet` of MAVLink vehicles; build it with :meth:`start`."""
 
+    #: while a planner thinks, what has arrived is handled this often (wall s), not as it
+    #: arrives: each wake-up would take the interpreter from the planner's thread
+    PUMP_WHILE_DECIDING_S = 0.05
+
     def __init__(
         self,
         scenario: Scenario,
@@ -191,9 +195,9 @@ class MavlinkFleet:
         worker = threading.Thread(target=work, name="planner", daemon=True)
         worker.start()
         while worker.is_alive():
-            self.pump(0.02)
+            worker.join(self.PUMP_WHILE_DECIDING_S)  # returns as soon as the planner is done
+            self.pump(0.0)
             self.interrupt()
-            worker.join(0.0)
         if "error" in box:
             raise box["error"]
         return box["value"]

@@ -28,7 +28,9 @@ MULTIROTORS = {
 class LoopConfig:
     """How the loop flies the vehicles.
 
-    ``speedup``: the vehicles' simulated seconds per wall second (for waits). ``realtime``:
+    ``speedup``: the vehicles' simulated seconds per wall second (for waits; 1, the default,
+    for vehicles on the wall clock; the run's default for spawned vehicles is
+    ``gcs_bridge.cli.run.DEFAULT_SPEEDUP``). ``realtime``:
     minutes last a wall-clock minute over ``speedup``. ``acceptance_radius_m``: the
     waypoints' radius, also how close a fix must be to count as the cell centre.
     ``minute_s``: the longest wait for the drones, in simulated seconds. ``hold_s``: how long
@@ -39,7 +41,7 @@ class LoopConfig:
     silent this long (wall) is lost.
     """
 
-    speedup: float = 20.0
+    speedup: float = 1.0
     realtime: bool = False
     acceptance_radius_m: float = 2.0
     minute_s: float = 60.0

@@ -7,15 +7,14 @@ inclusion. scipy's Dijkstra finds the shortest path.
 
 Every candidate edge is tested against every fence edge in one numpy pass (the vehicle
 routes when a plan or a fence arrives, and answers nothing while it does: a pair at a time,
-two keep-outs took 0.1-0.2 s).
+two keep-outs took 0.1-0.2 s). scipy is imported only when a direct path is blocked: most
+flights never need it, and it was 0.4 s of a vehicle's 0.9 s of imports at start-up.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from mission import point_in_polygon
 from mission.geometry import offset_polygon, segments_intersect
@@ -53,6 +52,9 @@ def route(
     rooms = [offset_polygon(p, -0.75 * margin) for p in inclusions]
     if _segments_ok(start[None], goal[None], walls, rooms)[0]:
         return [goal]
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     nodes = [start, goal]
     for p in exclusions:
         nodes.extend(offset_polygon(p, 1.25 * margin))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from gcs_bridge.cli import main
+from gcs_bridge.cli.run import DEFAULT_SPEEDUP
 from gcs_bridge.loop.vehicles import free_udp_port
 from mission import FencePlan, MissionType
 from sim.drops import Drop
@@ -19,7 +20,7 @@ from sim.scenario import load_case
 #: one short run: the drones on station at 5, a drop at 15 advised at 13
 RUN = ["--case", "1", "--spread", "moderate", "--seed", "2", "--minutes", "17",
        "--iterations", "20", "--no-zenoh", "--no-progress"]  # fmt: skip
-SPEEDUP = "20"
+SPEEDUP = f"{DEFAULT_SPEEDUP:g}"  # the spawned vehicles' default, also for listening ones
 SCENARIO = load_case(1, "moderate")
 FENCE_MINUTES = (11, 12, 13, 14, 15, 16)  # around the drop at 15 (advised at 13)
 METRICS = ("resources_destroyed", "burning_cells", "burned_cells", "ring_radius_m", "status",
