@@ -40,6 +40,15 @@ from sim.vehicle.vehicle import VehicleConfig
 __all__ = ["Autopilot", "VehicleConfig"]
 
 
+def _same_goal(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.allclose(a[:2], b[:2], atol=0.01)`` (the same test; numpy's costs more than a
+    step of flight)."""
+    return all(
+        abs(float(x) - float(y)) <= 0.01 + 1e-5 * abs(float(y))
+        for x, y in zip(a[:2], b[:2], strict=True)
+    )
+
+
 class Autopilot:
     """One simulated vehicle on one link."""
 
@@ -323,7 +332,7 @@ class Autopilot:
             or not (g.exclusions or g.inclusions)
         ):
             return goal
-        if self.path_goal is None or not np.allclose(self.path_goal[:2], goal[:2], atol=0.01):
+        if self.path_goal is None or not _same_goal(self.path_goal, goal):
             margin = self.params["FENCE_MARGIN"]
             self.path = route(self.state.pos, goal, g.exclusions, g.inclusions, margin) or [
                 goal[:2]

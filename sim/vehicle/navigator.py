@@ -64,10 +64,15 @@ class Navigator:
     """The last DO_SET_ROI / DO_SET_ROI_LOCATION run (None after DO_SET_ROI_NONE)."""
     jumps: dict[int, int] = field(default_factory=dict)
     """Jumps done by each DO_JUMP item (by seq) since the mission was set or restarted."""
+    _local: dict[tuple[float, float], tuple[float, float]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+    """(east, north) of the mission's item positions converted so far (every step asks)."""
 
     # -- mission store -------------------------------------------------------------------
     def set_items(self, items: tuple[MissionItem, ...]) -> None:
         self.items = items
+        self._local.clear()
         self.current = min(self.first_item, max(len(items) - 1, 0))
         self.started = self.complete = False
         self.reached.clear()
@@ -104,8 +109,11 @@ class Navigator:
         if item.x == 0 and item.y == 0:
             east, north = pos[0], pos[1]
         else:
-            e, n, _ = self.frame.to_local(item.lat_deg, item.lon_deg, self.frame.alt)
-            east, north = float(e), float(n)
+            key = (item.lat_deg, item.lon_deg)
+            if key not in self._local:
+                e, n, _ = self.frame.to_local(item.lat_deg, item.lon_deg, self.frame.alt)
+                self._local[key] = float(e), float(n)
+            east, north = self._local[key]
         up = item.z - self.frame.alt if item.frame in (Frame.GLOBAL, Frame.GLOBAL_INT) else item.z
         return np.array([east, north, float(up)])
 
