@@ -3,15 +3,17 @@
 The graph's nodes are the start, the goal and the vertices of every exclusion polygon
 grown by 1.25 ``margin`` (and of every inclusion polygon shrunk by as much); an edge joins two
 nodes when the segment between them keeps ``0.75 margin`` from every exclusion and inside every
-inclusion. scipy's Dijkstra finds the shortest path.
+inclusion. Dijkstra's algorithm finds the shortest path.
 
 Every candidate edge is tested against every fence edge in one numpy pass (the vehicle
 routes when a plan or a fence arrives, and answers nothing while it does: a pair at a time,
-two keep-outs took 0.1-0.2 s). scipy is imported only when a direct path is blocked: most
-flights never need it, and it was 0.4 s of a vehicle's 0.9 s of imports at start-up.
+two keep-outs took 0.1-0.2 s). The graph has a few dozen nodes: a heap does for Dijkstra
+(scipy's was 0.4 s of a vehicle's 0.9 s of imports at start-up).
 """
 
 from __future__ import annotations
+
+import heapq
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,9 +54,6 @@ def route(
     rooms = [offset_polygon(p, -0.75 * margin) for p in inclusions]
     if _segments_ok(start[None], goal[None], walls, rooms)[0]:
         return [goal]
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
-
     nodes = [start, goal]
     for p in exclusions:
         nodes.extend(offset_polygon(p, 1.25 * margin))
@@ -69,19 +68,35 @@ def route(
     bare = [offset_polygon(p, 0.05) for p in exclusions]
     ok[first] = _segments_ok(pts[i[first]], pts[j[first]], bare, rooms)
     ok[~first] = _segments_ok(pts[i[~first]], pts[j[~first]], walls, rooms)
-    rows, cols, weights = [], [], []
+    edges: list[list[tuple[int, float]]] = [[] for _ in range(n)]
     for a, b in zip(i[ok].tolist(), j[ok].tolist(), strict=True):
         d = float(np.linalg.norm(pts[a] - pts[b]))
-        rows += [a, b]
-        cols += [b, a]
-        weights += [d, d]
-    graph = csr_matrix((weights, (rows, cols)), shape=(n, n))
-    dist, pred = dijkstra(graph, indices=0, return_predecessors=True)
-    if not np.isfinite(dist[1]):
+        edges[a].append((b, d))
+        edges[b].append((a, d))
+    pred = _shortest_paths(edges)
+    if pred[1] is None:
         return None
     path = []
     k = 1
     while k != 0:
         path.append(pts[k])
-        k = int(pred[k])
+        k = pred[k]  # type: ignore[assignment]
     return path[::-1]
+
+
+def _shortest_paths(edges: list[list[tuple[int, float]]]) -> list[int | None]:
+    """Dijkstra from node 0 over ``edges`` (per node: (neighbour, length)): each node's
+    predecessor on its shortest path (None: unreachable; node 0 is its own)."""
+    dist = [float("inf")] * len(edges)
+    pred: list[int | None] = [None] * len(edges)
+    dist[0], pred[0] = 0.0, 0
+    heap = [(0.0, 0)]
+    while heap:
+        d, k = heapq.heappop(heap)
+        if d > dist[k]:
+            continue
+        for m, w in edges[k]:
+            if d + w < dist[m]:
+                dist[m], pred[m] = d + w, k
+                heapq.heappush(heap, (d + w, m))
+    return pred
