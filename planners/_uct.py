@@ -1,5 +1,6 @@
-"""The two steps the compiled UCT searches share (planners.surveillance_uct and
-planners.suppression_uct): selection at a node and the backup of a path.
+"""The steps the compiled UCT searches share (planners.surveillance_uct and
+planners.suppression_uct): listing a node's actions as edges, selection at a node and the
+backup of a path.
 
 Both work on the parallel-array tree those modules lay out: ``edge_i[0 | 1 | 2, e]`` = action,
 visits, child node; ``edge_f[0 | 1, e]`` = mean return Q, the step's reward; ``nodes[0, n]`` =
@@ -15,6 +16,22 @@ import numba
 import numpy as np
 
 from sim.pcg64 import integers
+
+
+@numba.njit(cache=False, nogil=True)
+def list_edges(edge_i, edge_f, nodes, counts, node, actions, n_act):
+    """Give ``node`` the edges of ``actions[:n_act]`` (unvisited), after the last edge
+    (``counts[1]``)."""
+    first = counts[1]
+    for i in range(n_act):
+        edge_i[0, first + i] = actions[i]
+        edge_i[1, first + i] = 0
+        edge_i[2, first + i] = -1
+        edge_f[0, first + i] = 0.0
+        edge_f[1, first + i] = 0.0
+    nodes[2, node] = first
+    nodes[3, node] = n_act
+    counts[1] = first + n_act
 
 
 @numba.njit(cache=False, nogil=True)

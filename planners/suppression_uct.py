@@ -27,7 +27,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from planners._uct import backup, select
+from planners._uct import backup, list_edges, select
 from planners.asr import decode
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
@@ -304,6 +304,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
     drops[:n_comp] = companions
     buf = np.empty((max(full.shape[1], partial.shape[1]), 2), np.int64)
     path = np.empty(depth + 1, np.int64)
+    ids = np.arange(max(n_actions.max(), 1))  # a level's actions are its indices
     deepest = 0
     for _ in range(k):
         node, n_path, tail, j = 0, 0, 0.0, -1
@@ -312,16 +313,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
             if in_tree:
                 if nodes[3, node] < 0:  # list the node's actions as edges
                     n_act = n_actions[level] if level < n_levels else 0
-                    first = counts[1]
-                    for i in range(n_act):
-                        edge_i[0, first + i] = i
-                        edge_i[1, first + i] = 0
-                        edge_i[2, first + i] = -1
-                        edge_f[0, first + i] = 0.0
-                        edge_f[1, first + i] = 0.0
-                    nodes[2, node] = first
-                    nodes[3, node] = n_act
-                    counts[1] = first + n_act
+                    list_edges(edge_i, edge_f, nodes, counts, node, ids, n_act)
                 first, count = nodes[2, node], nodes[3, node]
                 if count == 0:
                     break

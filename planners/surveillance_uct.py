@@ -32,7 +32,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from planners._uct import backup, select
+from planners._uct import backup, list_edges, select
 from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
 from sim.pcg64 import integers, state_address
@@ -425,16 +425,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
             if nodes[3, node] < 0:  # list the node's actions as edges
                 d = nodes[1, node]
                 n_act = _listed(dest, bound, keys, masks, d, c1, c2, buf) if d < n_values else 0
-                first = counts[1]
-                for i in range(n_act):
-                    edge_i[0, first + i] = buf[i]
-                    edge_i[1, first + i] = 0
-                    edge_i[2, first + i] = -1
-                    edge_f[0, first + i] = 0.0
-                    edge_f[1, first + i] = 0.0
-                nodes[2, node] = first
-                nodes[3, node] = n_act
-                counts[1] = first + n_act
+                list_edges(edge_i, edge_f, nodes, counts, node, buf, n_act)
             first, count = nodes[2, node], nodes[3, node]
             if count == 0:
                 break
