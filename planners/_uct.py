@@ -35,6 +35,17 @@ def list_edges(edge_i, edge_f, nodes, counts, node, actions, n_act):
 
 
 @numba.njit(cache=False, nogil=True)
+def add_node(nodes, counts, depth):
+    """A new unvisited node at ``depth`` with no edges listed yet; returns its id."""
+    child = counts[0]
+    counts[0] = child + 1
+    nodes[0, child] = 0
+    nodes[1, child] = depth
+    nodes[3, child] = -1
+    return child
+
+
+@numba.njit(cache=False, nogil=True)
 def select(edge_i, edge_f, node_n, first, count, exploration, state):
     """Edges ``first .. first + count - 1``: an unvisited one at random (in edge order), else
     the UCB maximum (first of ties)."""

@@ -27,7 +27,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from planners._uct import backup, list_edges, select
+from planners._uct import add_node, backup, list_edges, select
 from planners.asr import decode
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
@@ -342,11 +342,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
             edge_f[1, edge] = reward
             child = edge_i[2, edge]
             if child < 0:  # expand, then roll out to the horizon
-                child = counts[0]
-                counts[0] = child + 1
-                nodes[0, child] = 0
-                nodes[1, child] = level + 1
-                nodes[3, child] = -1
+                child = add_node(nodes, counts, level + 1)
                 edge_i[2, edge] = child
                 in_tree = False
             node = child

@@ -32,7 +32,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from planners._uct import backup, list_edges, select
+from planners._uct import add_node, backup, list_edges, select
 from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
 from sim.pcg64 import integers, state_address
@@ -440,11 +440,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
                     pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3, cell_m,
                     sep_m, held)
                 edge_f[1, edge] = reward
-                child = counts[0]
-                counts[0] = child + 1
-                nodes[0, child] = 0
-                nodes[1, child] = level + 1
-                nodes[3, child] = -1
+                child = add_node(nodes, counts, level + 1)
                 nodes[4, child] = q1
                 nodes[5, child] = q2
                 nodes[6, child] = a
