@@ -8,9 +8,11 @@ import json
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
 from tests.gcs_bridge.advisory.publisher import free_port
@@ -34,6 +36,27 @@ def _json(path: Path) -> dict | None:
 
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "gcs_bridge", *args]
+
+
+def _wait_page(page, condition: str, run: subprocess.Popen, log: Path, timeout_s: float) -> None:
+    """Wait for the page's ``condition`` while the run is alive; if the run ends or the wait
+    runs out, fail with the page's minute and the end of the run's log (a bound for a loaded
+    machine, not a speed claim)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            page.wait_for_function(condition, timeout=5_000)
+            return
+        except PlaywrightTimeout:
+            pass
+        ended = run.poll() is not None
+        if ended or time.monotonic() > deadline:
+            tail = log.read_text(errors="replace")[-2000:]
+            state = f"the run ended (exit {run.returncode})" if ended else "timed out"
+            pytest.fail(
+                f"{state} waiting for {condition!r} at t-min "
+                f"{page.locator('#t-min').inner_text()}; run log ends:\n{tail}"
+            )
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -63,11 +86,12 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
         page.goto(f"http://127.0.0.1:{hport}/")
         page.locator("#lost").wait_for(state="visible", timeout=10_000)
         assert page.locator("#map-empty").is_visible()
-        with (tmp_path / "run.log").open("wb") as log:
-            run = subprocess.Popen(run_cmd, stdout=log, stderr=subprocess.STDOUT)
+        log = tmp_path / "run.log"
+        with log.open("wb") as f:
+            run = subprocess.Popen(run_cmd, stdout=f, stderr=subprocess.STDOUT)
 
         # the map and the drones, as the vehicles' telemetry places them
-        page.locator("#map-empty").wait_for(state="hidden", timeout=60_000)
+        page.locator("#map-empty").wait_for(state="hidden", timeout=180_000)  # a loaded start-up
         assert page.locator("#lost").is_hidden() and page.evaluate("window.advisory.draws") > 0
         drones = "Object.keys(window.advisory.state.entries).filter(k => k.includes('/aircraft/'))"
         page.wait_for_function(f"{drones}.length >= 2", timeout=10_000)
@@ -76,10 +100,11 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
         )
         assert "Case 1" in page.locator("#incident-name").inner_text()
         first = int(page.locator("#t-min").inner_text())
-        page.wait_for_function(f"Number({T_MIN}) > {first}", timeout=30_000)
+        _wait_page(page, f"Number({T_MIN}) > {first}", run, log, 120)
 
         # the first advised drop (of minute 15): acknowledged from the page
-        page.locator("#ack").click(timeout=120_000)  # enabled while a drop is advised; generous
+        _wait_page(page, "!document.getElementById('ack').disabled", run, log, 300)
+        page.locator("#ack").click(timeout=10_000)  # enabled while a drop is advised
         page.wait_for_function(
             "document.getElementById('ack').textContent === 'DROP ACKNOWLEDGED'", timeout=10_000
         )
@@ -91,10 +116,9 @@ def test_the_tablet_follows_a_real_run_records_the_ack_and_sees_the_run_go(tmp_p
         assert ack["crew"] == CREW and ack["drop_t_min"] == 15
 
         # mid-fire, the next drop advised with its keep-out: the tablet at 1280x800
-        page.wait_for_function(
-            # generous: on a loaded machine the run's minutes and Zenoh's lease both slow down
-            f"Number({T_MIN}) >= 18 && !document.getElementById('ack').disabled", timeout=120_000
-        )
+        # generous: on a loaded machine the run's minutes and Zenoh's lease both slow down
+        _wait_page(page, f"Number({T_MIN}) >= 18 && !document.getElementById('ack').disabled",
+                   run, log, 400)  # fmt: skip
         page.wait_for_function(f"{drones}.some(k => k.endsWith('/helo-1'))", timeout=10_000)
         shot(page, "real-run-1280x800")
 
