@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from planners.experiments.figures import write_figures
+from planners.experiments.paper import beside_the_paper
 from planners.experiments.sweepdata import SweepData, load
 from planners.experiments.tables import write_tables
 
@@ -21,4 +22,6 @@ def write_report(folder: Path, experiment: str) -> list[Path]:
     data = load(folder, experiment)
     if not data.rows:
         return []
-    return [write_tables(data, Path(folder)), *write_figures(data, Path(folder))]
+    beside = beside_the_paper(data)
+    appendix = [] if beside is None else [("Beside the paper (its means, 95 % CI, bold)", beside)]
+    return [write_tables(data, Path(folder), appendix), *write_figures(data, Path(folder))]

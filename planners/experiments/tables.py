@@ -143,8 +143,9 @@ def _runs_note(data: SweepData) -> str:
     return f"{runs} runs per cell; {budget}."
 
 
-def write_tables(data: SweepData, folder: Path) -> Path:
-    """Write ``folder``/tables.md for ``data``'s experiment."""
+def write_tables(data: SweepData, folder: Path, appendix: Sequence[tuple[str, str]] = ()) -> Path:
+    """Write ``folder``/tables.md for ``data``'s experiment, then ``appendix``'s (title,
+    markdown) sections."""
     exp = EXPERIMENTS[data.experiment]
     scale = 100.0 if exp.metric.startswith("belief_accuracy") else 1.0
     unit = " (%)" if scale == 100.0 else ""
@@ -191,6 +192,8 @@ def write_tables(data: SweepData, folder: Path) -> Path:
             "",
             dispatch_table(data),
         ]
+    for title, text in appendix:
+        parts += ["", f"## {title}", "", text]
     path = Path(folder) / "tables.md"
     path.write_text("\n".join(parts) + "\n")
     return path
