@@ -46,7 +46,7 @@ from planners import constants
 from planners.asr import ASRConfig, action_ids, admitted_cells, decode
 from planners.keepout import Feasible
 from planners.mcts import MCTS, MCTSConfig, SearchInfo, best_action
-from planners.suppression_uct import COMPILED_REWARDS, CompiledSearch, SearchTables
+from planners.suppression_uct import CompiledSearch, SearchTables, serves
 from sim import fire
 from sim.drops import Drop, drop_cells
 from sim.episode import View
@@ -430,10 +430,12 @@ class SuppressionPlanner:
         }
 
     def _search(self, model: SuppressionModel, cfg: MCTSConfig) -> tuple[int, SearchInfo]:
-        """UCT over ``model``: compiled for LDM and GDM (:mod:`planners.suppression_uct`,
-        the same search draw for draw), in chunks of iterations between which the time limit
-        is checked (one chunk when there is none); the Python MCTS for immediate suppression."""
-        if self.config.reward not in COMPILED_REWARDS:
+        """UCT over ``model``: compiled (:mod:`planners.suppression_uct`, the same search
+        draw for draw), in chunks of iterations between which the time limit is checked (one
+        chunk when there is none); the Python MCTS where the compiled search does not serve
+        (:func:`planners.suppression_uct.serves`: immediate suppression with drops whose
+        binomial numpy could draw by BTPE)."""
+        if not serves(self.config.reward, self.scenario):
             return MCTS(model, cfg, self.rng, clock=self.clock).search(model.root())
         started = self.clock()
         search = CompiledSearch(SearchTables.of(model), cfg, self.rng)

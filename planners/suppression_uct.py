@@ -3,7 +3,7 @@
 :class:`planners.mcts.MCTS` over :class:`planners.suppression.SuppressionModel` is the
 readable definition; this is the same search, iteration for iteration and draw for draw
 (tests/planners/test_suppression_uct.py checks the root statistics are equal and that the
-generator ends in the same state), for the LDM and GDM rewards. The tree's parallel arrays,
+generator ends in the same state), for the three rewards. The tree's parallel arrays,
 selection, expansion, roll-out, backup and every step's reward (the window crop, the stamps
 of earlier drops with their partial cells sampled, the suppression maps, the RO-minute roll
 of :func:`sim.fire._propagate_kernel`, the sums) run in one compiled call per chunk of
@@ -13,10 +13,14 @@ drop types' cells and reaches, and for LDM the reference grid's sum over each ca
 drop's window (taken by numpy, as the Python step takes it, so every reward is the same
 float). The resources are whole numbers, so the sums over ``resources * burning`` are exact
 in any order (checked when the tables are built). Random choices draw through
-:mod:`sim.pcg64` (``rng.integers``, ``rng.random``), in the Python search's order.
+:mod:`sim.pcg64` (``rng.integers``, ``rng.random``, ``rng.binomial``), in the Python search's
+order.
 
-The immediate-suppression reward (a binomial draw per step, and cheap) stays with the
-Python search.
+The immediate-suppression reward draws how many of the drop's burning partial cells go out
+as ``rng.binomial(n, 1 - P_partial)``; :func:`sim.pcg64.binomial` draws it as numpy does
+where numpy inverts (n (1 - P_partial) or n P_partial at most 30). A configuration whose
+drop types have more partial cells than that (:func:`serves` is False: BTPE could be
+needed) is searched by the Python MCTS; the paper's drops have at most 18.
 """
 
 from __future__ import annotations
@@ -31,20 +35,33 @@ from planners._uct import add_node, backup, list_edges, select
 from planners.asr import decode
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
-from sim.pcg64 import NEXT_DOUBLE, integers, state_address
+from sim.pcg64 import NEXT_DOUBLE, binomial, integers, inverts, state_address
+from sim.scenario import Scenario
 
-__all__ = ["COMPILED_REWARDS", "CompiledSearch", "SearchTables"]
+__all__ = ["COMPILED_REWARDS", "CompiledSearch", "SearchTables", "serves"]
 
 #: the reward models the compiled search serves (the code of each in :data:`_REWARD`)
-COMPILED_REWARDS = ("ldm", "gdm")
-_REWARD = {"ldm": 0, "gdm": 1}
+COMPILED_REWARDS = ("ldm", "gdm", "immediate")
+_REWARD = {"ldm": 0, "gdm": 1, "immediate": 2}
+
+
+def serves(reward: str, scenario: Scenario) -> bool:
+    """Whether the compiled search makes the Python search's draws for ``reward`` here: an
+    immediate reward's binomial must be one numpy inverts for every drop type's partial
+    cells (at most that many of them burn)."""
+    if reward not in COMPILED_REWARDS:
+        return False
+    if reward != "immediate":
+        return True
+    p = 1.0 - scenario.suppression.p_partial
+    return all(inverts(len(s.partial), p) for s in scenario.suppression.drops)
 
 
 @dataclass(frozen=True)
 class SearchTables:
     """One decision's model as arrays (see the module docstring); shapes in the comments."""
 
-    reward: int  # 0 LDM, 1 GDM
+    reward: int  # 0 LDM, 1 GDM, 2 immediate
     fut_b: np.ndarray  # (depth, futures, H, W) bool: the sampled fire at each drop
     fut_f: np.ndarray  # (depth, futures, H, W) int16
     fut_i: np.ndarray  # (depth, futures, H, W) bool
@@ -52,7 +69,7 @@ class SearchTables:
     value: np.ndarray  # (H, W) resources
     actions: np.ndarray  # (depth, max actions) action ids, listed as the model lists them
     n_actions: np.ndarray  # (depth,)
-    ref_sum: np.ndarray  # (depth, futures, max actions): LDM reference summed over L
+    ref_sum: np.ndarray  # (depth, futures, max actions): LDM reference summed over L (else 0)
     full: np.ndarray  # (kinds, max cells, 2) offsets of each drop type's full cells
     n_full: np.ndarray  # (kinds,)
     partial: np.ndarray  # (kinds, max cells, 2)
@@ -68,6 +85,9 @@ class SearchTables:
         cfg, sc = model.config, model.scenario
         if cfg.reward not in COMPILED_REWARDS:
             raise ValueError(f"the compiled search serves {COMPILED_REWARDS}, not {cfg.reward!r}")
+        if not serves(cfg.reward, sc):
+            raise ValueError("immediate suppression's binomial could need BTPE here: "
+                             "the compiled search does not draw it")
         if not np.array_equal(sc.resources, np.round(sc.resources)):
             raise ValueError("the compiled sums need whole-number resources")
         depth = len(model.futures)
@@ -234,6 +254,27 @@ def _value_sum(value, burning, m, r0, r1, c0, c1, o0, o2):
 
 
 @numba.njit(cache=False, nogil=True)
+def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_full, partial,
+             n_partial, p_partial, gamma_full, gamma_partial, buf, state):
+    """The immediate reward (SuppressionModel._put_out) of ``drops[me]`` over L [r0, r1) x
+    [c0, c1) of future j at step d, ``drops[:n_stamped]`` stamped first: the drop's full
+    cells that burn, plus a binomial draw of its burning partial cells put out."""
+    burning = fut_b[d, j, r0:r1, c0:c1].copy()
+    if n_stamped:
+        fuel = fut_f[d, j, r0:r1, c0:c1].copy()
+        _stamp(drops, n_stamped, full, n_full, partial, n_partial, r0, r1, c0, c1, burning,
+               fuel, p_partial, gamma_full, gamma_partial, buf, state)
+    row, col, kind = drops[me, 0], drops[me, 1], drops[me, 2]
+    n_out = 0
+    for i in range(_cells_in(full[kind], n_full[kind], row, col, r0, r1, c0, c1, buf)):
+        n_out += burning[buf[i, 0], buf[i, 1]]
+    n_burning = 0
+    for i in range(_cells_in(partial[kind], n_partial[kind], row, col, r0, r1, c0, c1, buf)):
+        n_burning += burning[buf[i, 0], buf[i, 1]]
+    return float(n_out + binomial(state, n_burning, 1.0 - p_partial))
+
+
+@numba.njit(cache=False, nogil=True)
 def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, ref_sum, full,
             n_full, partial, n_partial, half, ints, p_partial, buf, state):
     """SuppressionModel.reward of the drop ``drops[n_comp + d]`` at step d in future j.
@@ -245,6 +286,11 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
     me = n_comp + d
     row, col, kind = drops[me, 0], drops[me, 1], drops[me, 2]
     n_stamped = me if d > 0 else 0  # companions and the path's drops, stamped at d > 0
+    if reward_kind == 2:
+        h = half[kind]
+        return _put_out(d, j, drops, me, n_stamped, max(0, row - h), min(rows, row + h + 1),
+                        max(0, col - h), min(cols, col + h + 1), fut_b, fut_f, full, n_full,
+                        partial, n_partial, p_partial, gamma_full, gamma_partial, buf, state)
     if reward_kind == 1:  # GDM: the whole grid
         r0, r1, c0, c1 = 0, rows, 0, cols
         o0, o1, o2, o3 = 0, rows, 0, cols

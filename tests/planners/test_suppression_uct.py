@@ -1,4 +1,5 @@
-"""The compiled suppression search is MCTS over SuppressionModel, draw for draw."""
+"""The compiled suppression search is MCTS over SuppressionModel, draw for draw, for the
+three rewards (immediate suppression where its binomial is drawn by inversion)."""
 
 from __future__ import annotations
 
@@ -7,23 +8,25 @@ import dataclasses
 import numpy as np
 import pytest
 
+from planners import suppression
 from planners.asr import decode
 from planners.mcts import MCTS, MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionModel, SuppressionPlanner
-from planners.suppression_uct import CompiledSearch, SearchTables
+from planners.suppression_uct import CompiledSearch, SearchTables, serves
 from sim.belief import Belief
-from sim.drops import Drop
+from sim.drops import Drop, drop_cells
 from sim.episode import View
 
 
-def _models(world, state, reward, companions=(), seed=11, depth=2, t=90, **changes):
+def _models(world, state, reward, companions=(), seed=11, depth=2, t=90, scenario=None,
+            **changes):
     """Two equal models of one decision (the same seed: the same futures and references)."""
     cfg = SuppressionConfig(reward=reward, mcts=MCTSConfig(150, None, depth), **changes)
     model = world.model.frozen(t)
     made = []
     for _ in range(2):
         rng = np.random.default_rng(seed)
-        made.append((SuppressionModel(world.scenario, model, state, t, 2, cfg, rng,
+        made.append((SuppressionModel(scenario or world.scenario, model, state, t, 2, cfg, rng,
                                       companions=companions), rng))
     return cfg, made
 
@@ -78,11 +81,101 @@ def test_the_tables_list_the_models_actions_and_reference_sums(grown_fire):
         assert np.array_equal(tables.ref_sum[d, :, k], model.reference_sums(d, drop))
 
 
-def test_immediate_suppression_is_left_to_the_python_search(grown_fire):
+def _with_p_partial(scenario, p_partial):
+    return dataclasses.replace(scenario, suppression=dataclasses.replace(
+        scenario.suppression, p_partial=p_partial))
+
+
+def _burning_partials(model):
+    """How many root drops have burning partial cells in the first sampled future (their
+    immediate reward draws a binomial of that many cells)."""
+    fire = model.futures[0].burning[0]
+    hits = 0
+    for a in model.actions_at(0):
+        drop = decode(int(a), model.scenario)
+        _, partial = drop_cells(drop, model.scenario)
+        hits += bool(fire[partial[:, 0], partial[:, 1]].any())
+    return hits
+
+
+@pytest.mark.parametrize("p_partial", [0.3, 0.6, 0.0, 1.0])
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_immediate_suppression_compiled_has_the_python_searchs_root_statistics(
+    grown_fire, p_partial, seed
+):
     world, state = grown_fire
-    _, ((model, _), _) = _models(world, state, "immediate")
-    with pytest.raises(ValueError, match="compiled search serves"):
+    scenario = _with_p_partial(world.scenario, p_partial)
+    _, ((model, _), _) = _models(world, state, "immediate", seed=seed, scenario=scenario)
+    assert _burning_partials(model) > 0  # binomials of burning cells are drawn
+    _same(*_both(world, state, "immediate", seed=seed, scenario=scenario))
+
+
+@pytest.mark.parametrize("t", [40, 120])
+def test_immediate_suppression_at_other_minutes_and_deeper_is_searched_alike(grown_fire, t):
+    world, state = grown_fire
+    later = world.model.propagate(state, 90, t - 90, np.random.default_rng(t)) if t > 90 else \
+        world.model.propagate(world.ignition(), 0, t, np.random.default_rng(t))
+    _same(*_both(world, later, "immediate", t=t, depth=3, seed=t))
+
+
+def test_a_second_helicopters_immediate_search_is_searched_alike(grown_fire):
+    world, state = grown_fire
+    burning = np.argwhere(state.burning)
+    first = Drop(int(burning[-1][0]), int(burning[-1][1]), 0)
+    scenario = _with_p_partial(world.scenario, 0.6)
+    _same(*_both(world, state, "immediate", companions=(first,), scenario=scenario))
+
+
+def _btpe_scenario(scenario):
+    """The point drop with 72 partial cells (a 9 x 9 square around its 3 x 3 core) at
+    P_partial 0.5: numpy draws binomial(72, 0.5) by BTPE, which is not compiled."""
+    square = np.array([(r, c) for r in range(-4, 5) for c in range(-4, 5)
+                       if max(abs(r), abs(c)) > 1])
+    point = dataclasses.replace(scenario.suppression.drops[0], partial=square)
+    suppression = dataclasses.replace(scenario.suppression, p_partial=0.5,
+                                      drops=(point, *scenario.suppression.drops[1:]))
+    return dataclasses.replace(scenario, suppression=suppression)
+
+
+def test_immediate_suppression_that_could_need_btpe_is_refused_by_the_compiled_search(
+    grown_fire,
+):
+    world, state = grown_fire
+    scenario = _btpe_scenario(world.scenario)
+    assert not serves("immediate", scenario)
+    assert serves("immediate", world.scenario) and serves("ldm", scenario)
+    _, ((model, _), _) = _models(world, state, "immediate", scenario=scenario)
+    with pytest.raises(ValueError, match="BTPE"):
         SearchTables.of(model)
+
+
+def _view(world, state, scenario=None):
+    belief = Belief(state.burning, state.fuel, np.zeros(world.scenario.shape))
+    return View(t=90, scenario=scenario or world.scenario, belief=belief, drones=None,
+                model=world.model.frozen(90), helicopters=1, next_drop_t=92, ring_history=(),
+                pending_drops=())
+
+
+def _refuse(*_args, **_kwargs):
+    raise AssertionError("this search should not run here")
+
+
+def test_the_planner_searches_immediate_suppression_compiled_unless_btpe_could_be_needed(
+    grown_fire, monkeypatch
+):
+    world, state = grown_fire
+    cfg = SuppressionConfig(reward="immediate", mcts=MCTSConfig(100, None, 2))
+    with monkeypatch.context() as m:
+        m.setattr(suppression, "MCTS", _refuse)
+        drops, _ = SuppressionPlanner(world.scenario, cfg, np.random.default_rng(0)).plan(
+            _view(world, state), 1)
+        assert len(drops) == 1
+    scenario = _btpe_scenario(world.scenario)
+    with monkeypatch.context() as m:
+        m.setattr(suppression, "CompiledSearch", _refuse)
+        drops, _ = SuppressionPlanner(scenario, cfg, np.random.default_rng(0)).plan(
+            _view(world, state, scenario), 1)
+        assert len(drops) == 1
 
 
 def test_fractional_resources_are_refused(grown_fire):
@@ -109,11 +202,7 @@ def test_a_time_limit_stops_the_compiled_search_between_chunks(grown_fire):
     world, state = grown_fire
     cfg = SuppressionConfig(mcts=MCTSConfig(1000, 3.0, 2))
     planner = SuppressionPlanner(world.scenario, cfg, np.random.default_rng(0), clock=_Ticks())
-    belief = Belief(state.burning, state.fuel, np.zeros(world.scenario.shape))
-    view = View(t=90, scenario=world.scenario, belief=belief, drones=None,
-                model=world.model.frozen(90), helicopters=1, next_drop_t=92, ring_history=(),
-                pending_drops=())
-    drops, info = planner.plan(view, 1)
+    drops, info = planner.plan(_view(world, state), 1)
     assert len(drops) == 1
     assert 0 < info["suppression_iterations"] < 1000
 
