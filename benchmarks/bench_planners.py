@@ -9,9 +9,17 @@
   of a minute is in an episode (no cache warmed at those drone cells or that belief); the
   kernels are compiled before, by planners then discarded. The headline is the median over
   the states; the figure per state is an extra field.
+- ``suppression_decision_immediate``: the same for the immediate-suppression reward, the
+  compiled search against the Python MCTS (:mod:`planners.mcts`, what served immediate
+  suppression before it was compiled) at the same states in the same process: the
+  reference and the ratio, and whether both chose the same drops (they must).
 - ``episode_joint``: one full 120-minute joint episode (Case 1 rapid, seed 2, uncertainty
   surveillance + LDM, 1000 iterations, no time limit) after a warm-up episode: the wall
   time, and every decision's time as timeline.csv records it.
+- ``episode_joint_immediate``: one episode of the paper's Table 4 sweep (joint, Case 1
+  rapid, immediate suppression, run 1: :func:`planners.experiments.episode.run_spec`, 120
+  minutes, 1000 iterations) with the compiled suppression search and, as the reference, with
+  the Python MCTS, one after the other in one process; both must end alike.
 """
 
 from __future__ import annotations
@@ -19,12 +27,18 @@ from __future__ import annotations
 import resource
 import statistics
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import replace
 from typing import Any
+from unittest import mock
 
 import numpy as np
 
 from benchmarks._common import Result
-from planners import make_controller
+from planners import make_controller, suppression
+from planners.experiments.episode import run_spec
+from planners.experiments.spec import Budget, build_grid
 from planners.mcts import MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionPlanner
 from planners.surveillance import SurveillanceConfig, SurveillancePlanner
@@ -34,9 +48,19 @@ from sim.world import World
 from tests.planners.golden import GoldenState, load
 
 
-def _cold(kind: str, reward: str) -> tuple[list[float], dict[str, float]]:
+@contextmanager
+def _python_search() -> Iterator[None]:
+    """Every suppression search by the Python MCTS (the compiled search declines all)."""
+    with mock.patch.object(suppression, "serves", return_value=False):
+        yield
+
+
+def _cold(
+    kind: str, reward: str, chosen: list[Any] | None = None
+) -> tuple[list[float], dict[str, float]]:
     """One decision per recorded state, by one planner per episode in the episode's order:
-    the first decision at each state's drone cells and belief, as an episode makes it."""
+    the first decision at each state's drone cells and belief, as an episode makes it
+    (the choices appended to ``chosen``)."""
     states = [s for s in load() if s.kind == kind]
     planners: dict[tuple, Any] = {}
     jobs = []
@@ -53,8 +77,10 @@ def _cold(kind: str, reward: str) -> tuple[list[float], dict[str, float]]:
     for s, _, model in jobs:
         planner = planners[(s.case, s.spread, s.seed)]
         start = time.perf_counter()
-        _decide(kind, s, planner, model)
+        choice = _decide(kind, s, planner, model)
         elapsed = time.perf_counter() - start
+        if chosen is not None:
+            chosen.append(choice)
         samples.append(elapsed)
         per_state[f"case{s.case}_{s.spread}_seed{s.seed}_t{s.t}_s"] = elapsed
     return samples, per_state
@@ -70,15 +96,67 @@ def _planner(kind: str, state: GoldenState, reward: str) -> Any:
                               rng)
 
 
-def _decide(kind: str, state: GoldenState, planner: Any, model: Any) -> None:
+def _decide(kind: str, state: GoldenState, planner: Any, model: Any) -> Any:
     if kind == "surveillance":
         assert state.drones is not None
-        planner.plan(state.belief(), state.drones, model, state.t)
-        return
+        return planner.plan(state.belief(), state.drones, model, state.t)[0]
     view = View(t=state.t, scenario=planner.scenario, belief=state.belief(),
                 drones=state.drones, model=model, helicopters=state.n_drops,
                 next_drop_t=state.next_drop_t, ring_history=(), pending_drops=())
-    planner.plan(view, state.n_drops)
+    return planner.plan(view, state.n_drops)[0]
+
+
+def _immediate_decisions() -> Result:
+    compiled_choices: list[Any] = []
+    python_choices: list[Any] = []
+    samples, per_state = _cold("suppression", "immediate", compiled_choices)
+    with _python_search():
+        reference, reference_states = _cold("suppression", "immediate", python_choices)
+    same = compiled_choices == python_choices
+    ratios = [r / c for r, c in zip(reference, samples, strict=True)]
+    result = _summary("suppression_decision_immediate", None, samples, per_state)
+    result.reference = statistics.median(reference)
+    result.extra.update(
+        {f"python_{k}": v for k, v in reference_states.items()},
+        same_decisions=same,
+        ratio_per_state_min=min(ratios),
+        ratio_per_state_max=max(ratios),
+    )
+    result.extra["note"] += (
+        f"; Python MCTS in the same process {result.reference:.4f} s at the median "
+        f"({min(ratios):.1f}-{max(ratios):.1f}x per state), "
+        f"{'the same' if same else 'DIFFERENT'} drops at every state"
+    )
+    return result
+
+
+def _table4_immediate(quick: bool) -> Result:
+    spec = build_grid("joint", runs=2, cases=[1], spreads=["rapid"], methods=["immediate"])[1]
+    if quick:
+        spec = replace(spec, budget=Budget(minutes=30))
+    warm = replace(spec, budget=Budget(minutes=16, iterations=50))
+    run_spec(warm)  # compile
+    start = time.perf_counter()
+    compiled = run_spec(spec).row
+    wall = time.perf_counter() - start
+    with _python_search():
+        start = time.perf_counter()
+        python = run_spec(spec).row
+        reference = time.perf_counter() - start
+    keys = ("minutes", "status", "resources_destroyed", "burned_cells", "drops")
+    same = all(compiled[k] == python[k] for k in keys)
+    extra = {
+        "episode": spec.episode_id, "seed": spec.seed, "iterations": 1000,
+        **{k: compiled[k] for k in keys}, "same_outcome": same,
+    }
+    extra["note"] = (
+        f"Table 4's {spec.episode_id} ({compiled['minutes']} min, {compiled['drops']} drops, "
+        f"{compiled['status']}); the reference is the same episode with the Python MCTS "
+        f"for every suppression search, run next in the same process: {reference:.1f} s, "
+        f"{'the same' if same else 'a DIFFERENT'} outcome"
+    )
+    return Result("episode_joint_immediate", "s", [wall], goal=None, reference=reference,
+                  extra=extra)
 
 
 def _episode(quick: bool) -> Result:
@@ -110,7 +188,7 @@ def _episode(quick: bool) -> Result:
     return Result("episode_joint", "s", [wall], goal=None, extra=extra)
 
 
-def _summary(name: str, goal: float, samples: list[float], per_state: dict) -> Result:
+def _summary(name: str, goal: float | None, samples: list[float], per_state: dict) -> Result:
     kind = name.split("_")[0]
     ts = [s.t for s in load() if s.kind == kind]
     note = (f"cold 1000-iteration decisions at {len(samples)} states from real joint episodes "
@@ -125,5 +203,7 @@ def run(quick: bool = False) -> list[Result]:
     return [
         _summary("surveillance_decision", 0.1, surv, surv_states),
         _summary("suppression_decision", 0.5, supp, supp_states),
+        _immediate_decisions(),
         _episode(quick),
+        _table4_immediate(quick),
     ]
