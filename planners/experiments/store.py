@@ -4,12 +4,16 @@ Both are appended episode by episode, each write flushed and fsynced, timeline r
 the results row. results.csv is the ledger: an episode is done when its row is there.
 Opening a folder repairs what a kill can leave: a torn last line (no newline) is cut off,
 and timeline rows of episodes without a results row (killed between the two writes) are
-dropped, so a rerun adds each missing episode once and never duplicates one.
+dropped, so a rerun adds each missing episode once and never duplicates one. One sweep
+at a time writes a folder: opening it takes an exclusive lock on ``.lock`` there (released
+when the store closes or its process dies), and a second sweep is refused with a
+:class:`StoreError` instead of appending the same episodes beside the first.
 """
 
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import math
@@ -26,6 +30,7 @@ __all__ = ["RESULTS", "TIMELINES", "StoreError", "SweepStore", "format_value", "
 
 RESULTS = "results.csv"
 TIMELINES = "timelines.csv"
+LOCK = ".lock"
 #: settings every episode of one folder shares: one experiment (its tables.md and figures),
 #: one budget (the episode id leaves the budget out)
 _SHARED = ("experiment", "horizon_min", "iterations", "time_limit_s")
@@ -97,12 +102,39 @@ def _rewrite(path: Path, fields: Sequence[str], rows: Iterable[Mapping[str, str]
     os.replace(tmp, path)
 
 
+def _lock(path: Path) -> Any:
+    """``path`` opened and locked exclusively, or a StoreError naming the other sweep."""
+    handle = path.open("a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another process"
+        handle.close()
+        raise StoreError(
+            f"{path.parent} is being written by another sweep ({holder}); wait for it to "
+            "finish or stop it, or use another --out"
+        ) from None
+    handle.truncate(0)
+    handle.write(f"pid {os.getpid()}\n")
+    handle.flush()
+    return handle
+
+
 class SweepStore:
     """The output folder of a sweep, opened for appending."""
 
     def __init__(self, folder: Path) -> None:
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
+        self._lock = _lock(self.folder / LOCK)
+        try:
+            self._open_files()
+        except BaseException:
+            self._lock.close()
+            raise
+
+    def _open_files(self) -> None:
         self.results_path = self.folder / RESULTS
         self.timelines_path = self.folder / TIMELINES
         self.rows = read_rows(self.results_path, RESULT_FIELDS)
@@ -178,6 +210,7 @@ class SweepStore:
     def close(self) -> None:
         self._results.close()
         self._timelines.close()
+        self._lock.close()  # closing the descriptor releases the lock
 
     def __enter__(self) -> SweepStore:
         return self

@@ -12,7 +12,7 @@ import pytest
 from planners.experiments.episode import RESULT_FIELDS, TIMELINE_FIELDS, run_spec
 from planners.experiments.runner import Pool, Serial, run_sweep
 from planners.experiments.spec import Budget, build_grid
-from planners.experiments.store import RESULTS, TIMELINES, StoreError, read_rows
+from planners.experiments.store import RESULTS, TIMELINES, StoreError, SweepStore, read_rows
 from tests.planners.experiments.conftest import comparable, tiny_grid
 
 
@@ -136,3 +136,17 @@ def test_a_sweep_killed_midway_resumes_without_duplicates_or_gaps(tmp_path: Path
     subprocess.run(_sweep_command(clean), check=True, stdout=subprocess.DEVNULL)
     assert comparable(resumed) == comparable(results(clean))
     assert len(timelines(out)) == len(timelines(clean)) == 24 * 61
+
+
+def test_a_second_sweep_into_a_folder_being_written_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "busy"
+    with SweepStore(out):
+        with pytest.raises(StoreError, match="being written by another sweep"):
+            SweepStore(out)
+        done = subprocess.run(_sweep_command(out), capture_output=True, text=True)
+        assert done.returncode == 2
+        assert "being written by another sweep (pid " in done.stderr
+        assert "Traceback" not in done.stderr
+        assert results(out) == []
+    with SweepStore(out):  # released on close
+        pass
