@@ -4,11 +4,17 @@
 uncertainty surveillance, LDM, the paper's budgets, seed 0, up to 120 minutes) with two
 spawned vehicles on UDP loopback at the default speed-up, against the same run with
 ``--no-mavlink`` measured in the same process (the reference); the goal is at most 1.5
-times the direct run. The extras say where the difference goes: the time spent waiting for
+times the direct run.
+
+Both are timed warm: a direct warm-up run first (``WARM_UP_MIN`` minutes, past the first
+drop, so that the surveillance and the suppression searches are compiled), then direct and
+loop runs alternate, ``rounds`` of each; the figure is the median loop run against the
+median direct run. The extras say where the difference goes: the time spent waiting for
 the drones to reach their cells, in verified mission and fence uploads (both vehicles' at
-once), in taking off, and deciding while the ground station pumps; the CPU seconds of the
-run's own process (both runs) and of the vehicle processes; the MAVLink counters and the
-machine's load average. ``--quick``: 30 minutes.
+once), in taking off, deciding (while the ground station pumps; the direct run's deciding
+beside it) and the rest of the run; the CPU seconds of the run's own process (both runs)
+and of the vehicle processes; the MAVLink counters and the machine's load average.
+``--quick``: 30 minutes, one round.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from benchmarks._common import Result
 from gcs_bridge.cli.run import DEFAULT_SPEEDUP
 from gcs_bridge.loop import LoopConfig, LoopOptions, MavlinkFleet, run_loop
 from planners import make_controller
+from sim.episode import Controller, Decision, View
 from sim.scenario import load_case
 
 #: the fleet's steps that take wall time, and what they are called in the results
@@ -57,9 +64,29 @@ def _timed(spent: Counter[str]) -> Callable[[], None]:
     return lambda: [setattr(MavlinkFleet, n, f) for n, f in saved.items()]  # type: ignore[func-returns-value]
 
 
+#: the warm-up's length: the first drop is at minute 15, its advisory at 13
+WARM_UP_MIN = 16
+
+
+class _TimedDecisions:
+    """The direct run's controller, its ``decide`` time added to ``spent``."""
+
+    def __init__(self, inner: Controller, spent: Counter[str]) -> None:
+        self.inner, self.spent = inner, spent
+
+    def decide(self, view: View) -> Decision:
+        start = time.perf_counter()
+        try:
+            return self.inner.decide(view)
+        finally:
+            self.spent["deciding_s"] += time.perf_counter() - start
+
+
 def _one(mavlink: bool, minutes: int, spent: Counter[str]) -> tuple[float, dict[str, Any]]:
     scenario = load_case(1, "moderate")
-    controller = make_controller(scenario, 0)
+    controller: Controller = make_controller(scenario, 0)
+    if not mavlink:
+        controller = _TimedDecisions(controller, spent)
     options = LoopOptions(
         mavlink=mavlink, config=LoopConfig(speedup=DEFAULT_SPEEDUP), progress=False
     )
@@ -75,6 +102,7 @@ def _one(mavlink: bool, minutes: int, spent: Counter[str]) -> tuple[float, dict[
         finally:
             undo()
         wall = time.perf_counter() - start
+        spent["wall_s"] += wall
         spent["cpu_s"] += time.process_time() - cpu
         spent["vehicles_cpu_s"] += _children_cpu() - children  # stopped and waited for
     return wall, {**result.summary, "mavlink": writer.extra.get("mavlink")}
@@ -85,14 +113,23 @@ def _children_cpu() -> float:
     return used.ru_utime + used.ru_stime
 
 
+def _per_run(spent: Counter[str], runs: int) -> dict[str, float]:
+    """Each part's mean over the runs, and what the parts leave of the wall time."""
+    out = {k: round(v / runs, 3) for k, v in spent.items() if k != "wall_s"}
+    parts = sum(spent[k] for k in [*PARTS.values(), "deciding_s"] if k in spent)
+    out["rest_s"] = round((spent["wall_s"] - parts) / runs, 3)
+    return out
+
+
 def run(quick: bool = False) -> list[Result]:
     minutes = 30 if quick else 120
-    runs = 1 if quick else 2
+    rounds = 1 if quick else 2
+    load = [os.getloadavg()[0]]
+    warm_up, _ = _one(False, WARM_UP_MIN, Counter())
     direct, loop, summaries = [], [], []
     spent: Counter[str] = Counter()
     direct_spent: Counter[str] = Counter()
-    load = [os.getloadavg()[0]]
-    for _ in range(runs):
+    for _ in range(rounds):
         wall, _ = _one(False, minutes, direct_spent)
         direct.append(wall)
         wall, summary = _one(True, minutes, spent)
@@ -110,11 +147,15 @@ def run(quick: bool = False) -> list[Result]:
             goal=1.5 * reference,
             reference=reference,
             extra={
+                "loop_over_direct": round(statistics.median(loop) / reference, 3),
                 "direct_s": direct,
+                "warm_up_s": round(warm_up, 3),
+                "warm_up_minutes": WARM_UP_MIN,
+                "rounds": rounds,
                 "minutes": last["minutes"],
                 "speedup": DEFAULT_SPEEDUP,
-                "per_run": {k: round(v / runs, 3) for k, v in spent.items()},
-                "direct_cpu_s": round(direct_spent["cpu_s"] / runs, 3),
+                "per_run": _per_run(spent, rounds),
+                "direct_per_run": _per_run(direct_spent, rounds),
                 "load_average_1min": [round(x, 2) for x in load],
                 "missions_uploaded": mav.get("missions_uploaded"),
                 "fences_uploaded": mav.get("fences_uploaded"),
