@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import replace
 
 import numpy as np
 
@@ -28,7 +27,7 @@ from mission.clock import Clock
 from sim.vehicle import commands, telemetry
 from sim.vehicle.avoidance import route
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
-from sim.vehicle.kinematics import Limits, State, step
+from sim.vehicle.kinematics import Limits, State, norm, step
 from sim.vehicle.link import VehicleLink, mavlink
 from sim.vehicle.mission_server import MissionServer
 from sim.vehicle.modes import FlightMode
@@ -47,6 +46,15 @@ def _same_goal(a: np.ndarray, b: np.ndarray) -> bool:
         abs(float(x) - float(y)) <= 0.01 + 1e-5 * abs(float(y))
         for x, y in zip(a[:2], b[:2], strict=True)
     )
+
+
+#: the largest roll and pitch shown (rad)
+_MAX_TILT = 0.6
+
+
+def _clip(x: float, limit: float) -> float:
+    """``float(np.clip(x, -limit, limit))`` (the same comparisons, without numpy's call)."""
+    return min(max(x, -limit), limit)
 
 
 class Autopilot:
@@ -172,7 +180,7 @@ class Autopilot:
 
     def set_home(self, position: tuple[float, float, float] | None) -> bool:
         """Home is fixed at start here: only 'use the current position' while at home works."""
-        return position is None and float(np.linalg.norm(self.state.pos)) < 0.5
+        return position is None and norm(self.state.pos) < 0.5
 
     def statustext(self, severity: int, text: str) -> None:
         self.link.send(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))
@@ -304,7 +312,7 @@ class Autopilot:
         )
         if breach != BREACH_NONE:
             new = State(pos, np.zeros(3))
-        fence_before = replace(self.fence_status)
+        fence_before = self.fence_status.key()
         if self.fence_status.update(breach, self.time_boot_ms()):
             self.statustext(mavlink.MAV_SEVERITY_WARNING, "Fence breach: braking")
         self._attitude(new, dt)
@@ -315,12 +323,12 @@ class Autopilot:
             self.disarm()
         self.resting = (  # braked at a fence counts: the guard stops it there again
             self.armed
-            and fence_before == self.fence_status
+            and fence_before == self.fence_status.key()
             and not self.nav.events
             and attitude == (self.roll, self.pitch, self.yaw)
             and not before.vel.any()
             and not new.vel.any()
-            and np.array_equal(before.pos, new.pos)
+            and bool((before.pos == new.pos).all())
         )
 
     def _route_target(self, goal: np.ndarray) -> np.ndarray:
@@ -338,27 +346,17 @@ class Autopilot:
                 goal[:2]
             ]
             self.path_goal = goal.copy()
-        while len(self.path) > 1 and np.linalg.norm(self.state.pos[:2] - self.path[0]) < 0.5:
+        while len(self.path) > 1 and norm(self.state.pos[:2] - self.path[0]) < 0.5:
             self.path.pop(0)
         return np.array([self.path[0][0], self.path[0][1], goal[2]])
 
     def _attitude(self, new: State, dt: float) -> None:
         accel = (new.vel - self.state.vel) / max(dt, 1e-6)
-        self.pitch = float(
-            np.clip(
-                -math.atan2(accel[1] * math.cos(self.yaw) + accel[0] * math.sin(self.yaw), 9.81),
-                -0.6,
-                0.6,
-            )
-        )
-        self.roll = float(
-            np.clip(
-                math.atan2(accel[0] * math.cos(self.yaw) - accel[1] * math.sin(self.yaw), 9.81),
-                -0.6,
-                0.6,
-            )
-        )
-        if np.linalg.norm(new.vel[:2]) > 0.5:
+        pitch = -math.atan2(accel[1] * math.cos(self.yaw) + accel[0] * math.sin(self.yaw), 9.81)
+        roll = math.atan2(accel[0] * math.cos(self.yaw) - accel[1] * math.sin(self.yaw), 9.81)
+        self.pitch = _clip(pitch, _MAX_TILT)
+        self.roll = _clip(roll, _MAX_TILT)
+        if norm(new.vel[:2]) > 0.5:
             self.yaw = math.atan2(new.vel[0], new.vel[1])  # heading from north, clockwise
 
     # -- running -------------------------------------------------------------------------

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mission import FencePlan, LocalFrame, polygon_to_local, signed_distance
+from sim.vehicle.kinematics import norm
 
 __all__ = [
     "BREACH_BOUNDARY",
@@ -94,7 +95,7 @@ class FenceGuard:
             return p1, BREACH_NONE
         if self._in_free_ball(p0, p1):
             return p1, BREACH_NONE
-        length = float(np.linalg.norm(p1 - p0))
+        length = norm(p1 - p0)
         n = max(2, math.ceil(length / max(0.25, self.stop_m / 2.0)) + 1)
         t = np.linspace(0.0, 1.0, n)
         pts = p0 + t[:, None] * (p1 - p0)
@@ -124,14 +125,14 @@ class FenceGuard:
         if self._free is None:
             return False
         centre, radius = self._free
-        reach = max(float(np.linalg.norm(p0 - centre)), float(np.linalg.norm(p1 - centre)))
+        reach = max(norm(p0 - centre), norm(p1 - centre))
         if reach < radius - 1e-6:
             return True
         c = float(self.clearance(p1)[0][0])
         if c <= 0.0:
             return False
         self._free = p1.copy(), c
-        return float(np.linalg.norm(p0 - p1)) < c - 1e-6
+        return norm(p0 - p1) < c - 1e-6
 
 
 @dataclass
@@ -142,6 +143,10 @@ class FenceStatus:
     breach_count: int = 0
     breach_type: int = BREACH_NONE
     breach_time_ms: int = 0
+
+    def key(self) -> tuple[int, int, int, int]:
+        """Every field: whether a step changed the status."""
+        return self.breach_status, self.breach_count, self.breach_type, self.breach_time_ms
 
     def update(self, breach: int, time_ms: int) -> bool:
         """Record the guard's verdict for one step; True when a new breach began."""

@@ -14,9 +14,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Limits", "State", "step"]
+__all__ = ["Limits", "State", "norm", "step"]
 
 Vec = NDArray[np.float64]
+
+
+def norm(v: Vec) -> float:
+    """``np.linalg.norm(v)`` of a real vector: the same square root of the same dot product,
+    without the argument checks that cost more than the rest of a step of flight."""
+    return math.sqrt(v.dot(v))
 
 
 @dataclass(frozen=True)
@@ -42,7 +48,7 @@ class State:
 
 
 def _approach(offset: Vec, v_max: float, accel: float, dt: float) -> Vec:
-    dist = float(np.linalg.norm(offset))
+    dist = norm(offset)
     if dist < 1e-9:
         return np.zeros_like(offset)
     speed = min(v_max, math.sqrt(2.0 * accel * dist), dist / dt)
@@ -51,7 +57,7 @@ def _approach(offset: Vec, v_max: float, accel: float, dt: float) -> Vec:
 
 def _limit_change(v: Vec, v_des: Vec, max_change: float) -> Vec:
     dv = v_des - v
-    n = float(np.linalg.norm(dv))
+    n = norm(dv)
     return v_des if n <= max_change else v + dv * (max_change / n)
 
 
@@ -59,7 +65,7 @@ def step(state: State, target: Vec, limits: Limits, dt: float) -> State:
     """The state ``dt`` seconds later, chasing ``target``; never below ground (up >= 0)."""
     pos, vel = state.pos, state.vel
     offset = target - pos
-    if pos[2] < limits.takeoff_m and target[2] > pos[2] and np.linalg.norm(vel[:2]) < 0.1:
+    if pos[2] < limits.takeoff_m and target[2] > pos[2] and norm(vel[:2]) < 0.1:
         offset = np.array([0.0, 0.0, offset[2]])
     v_max_z = limits.climb if offset[2] > 0 else limits.descent
     v_des_h = _approach(offset[:2], limits.speed, limits.accel, dt)
@@ -70,8 +76,8 @@ def step(state: State, target: Vec, limits: Limits, dt: float) -> State:
     move = new_vel * dt
     # never overshoot the target along either axis group
     for sl in (slice(0, 2), slice(2, 3)):
-        want = float(np.linalg.norm(offset[sl]))
-        got = float(np.linalg.norm(move[sl]))
+        want = norm(offset[sl])
+        got = norm(move[sl])
         if got > want:
             move[sl] = offset[sl]
     new_pos = pos + move

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from mission import Command, Frame, LocalFrame, MissionItem
 from mission.items import NAV_LOITER_TIME
+from sim.vehicle.kinematics import norm
 from sim.vehicle.modes import FlightMode
 
 __all__ = ["MissionState", "Navigator"]
@@ -175,18 +176,18 @@ class Navigator:
                 return goal, ""
             if cmd == Command.NAV_LAND:
                 ground = np.array([goal[0], goal[1], 0.0])
-                if landed and np.linalg.norm(pos[:2] - goal[:2]) < 1.0:
+                if landed and norm(pos[:2] - goal[:2]) < 1.0:
                     self._reach(item.seq)
                     self._advance()
                     return ground, "landed"
-                at = np.linalg.norm(pos[:2] - goal[:2]) < 1.0
+                at = norm(pos[:2] - goal[:2]) < 1.0
                 return (
                     ground if at else np.array([goal[0], goal[1], pos[2]])
                 ), "land" if at else ""
             radius = (
                 item.param2 if cmd == Command.NAV_WAYPOINT and item.param2 > 0 else radius_default
             )
-            if np.linalg.norm(pos - goal) > radius and self.hold_until is None:
+            if norm(pos - goal) > radius and self.hold_until is None:
                 return goal, ""
             self._reach(item.seq)
             if cmd == Command.NAV_LOITER_UNLIM:
@@ -227,12 +228,12 @@ class Navigator:
     def rtl_goal(self, pos: Vec, rtl_alt: float) -> Vec:
         alt = max(rtl_alt, pos[2])
         if self.rtl_phase == _Rtl.CLIMB:
-            if np.linalg.norm(pos[:2]) < 2.0 or pos[2] >= rtl_alt - 0.5:
+            if norm(pos[:2]) < 2.0 or pos[2] >= rtl_alt - 0.5:
                 self.rtl_phase = _Rtl.RETURN
             else:
                 return np.array([pos[0], pos[1], rtl_alt])
         if self.rtl_phase == _Rtl.RETURN:
-            if np.linalg.norm(pos[:2]) < 1.0:
+            if norm(pos[:2]) < 1.0:
                 self.rtl_phase = _Rtl.DESCEND
             else:
                 return np.array([0.0, 0.0, alt])

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from sim.vehicle.kinematics import norm
 from sim.vehicle.link import mavlink
 from sim.vehicle.modes import FlightMode, custom_mode
 from sim.vehicle.streams import DEFAULT_INTERVALS, Streams
@@ -91,7 +92,7 @@ def _global_position(ap: Vehicle) -> M.MAVLink_message:
 
 def _gps_raw(ap: Vehicle) -> M.MAVLink_message:
     lat, lon, alt = ap.geodetic()
-    speed = float(np.linalg.norm(ap.state.vel[:2]))
+    speed = norm(ap.state.vel[:2])
     return M.MAVLink_gps_raw_int_message(
         int(ap.sim_time * 1e6),
         3,
@@ -111,7 +112,7 @@ def _attitude(ap: Vehicle) -> M.MAVLink_message:
 
 
 def _vfr_hud(ap: Vehicle) -> M.MAVLink_message:
-    speed = float(np.linalg.norm(ap.state.vel[:2]))
+    speed = norm(ap.state.vel[:2])
     _, _, alt = ap.geodetic()
     hdg = int(math.degrees(ap.yaw)) % 360
     return M.MAVLink_vfr_hud_message(

@@ -15,12 +15,12 @@ from .harness import Harness
 INCIDENT = IncidentFrame(39.5, -121.6, 300.0)
 HOME = (INCIDENT.lat, INCIDENT.lon, INCIDENT.alt)
 TICK_S = 0.02  # the vehicle's 50 Hz loop, in wall seconds
-EVERY_SIM_S = 2.0  # compare where the vehicle is every 2 simulated seconds
+EVERY_SIM_S = 4.0  # compare where the vehicle is every 4 simulated seconds (a tick at 200)
 
 
 def _flight(speedup: float) -> tuple[list[np.ndarray], list[tuple[int, float]]]:
     """A climb, two 20 m legs and a descent at ``speedup``; the position every
-    ``EVERY_SIM_S`` simulated seconds (from 4 s to 120 s after the start) and each waypoint
+    ``EVERY_SIM_S`` simulated seconds (from 8 s to 120 s after the start) and each waypoint
     reached with its simulated time."""
     h = Harness(VehicleConfig(home=HOME, speedup=speedup))
     assert h.upload(FencePlan((operating_area(INCIDENT),)).to_items(), 1) == 0
@@ -47,14 +47,14 @@ def _flight(speedup: float) -> tuple[list[np.ndarray], list[tuple[int, float]]]:
         reached += [(m.seq, h.ap.sim_time - start) for m in h.take("MISSION_ITEM_REACHED")]
         if k % ticks_per_sample == 0:
             positions[round(k * tick_sim_s)] = h.ap.state.pos.copy()
-    return [positions[t] for t in range(4, 121, round(EVERY_SIM_S))], reached
+    return [positions[t] for t in range(8, 121, round(EVERY_SIM_S))], reached
 
 
-@pytest.mark.parametrize("speedup", [50.0, 100.0])
+@pytest.mark.parametrize("speedup", [50.0, 100.0, 200.0])
 def test_a_faster_clock_flies_the_same_flight_in_simulated_time(speedup):
     ref_positions, ref_reached = _flight(20.0)
     positions, reached = _flight(speedup)
-    assert len(positions) == len(ref_positions) == 59
+    assert len(positions) == len(ref_positions) == 29
     assert np.allclose(positions, ref_positions, atol=1e-6)
     assert [seq for seq, _ in reached] == [seq for seq, _ in ref_reached] == [1, 2, 3, 4]
     tick_sim_s = TICK_S * speedup  # an event is seen at the end of the tick it falls in
