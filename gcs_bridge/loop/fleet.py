@@ -12,7 +12,8 @@ them where to go (:meth:`MavlinkFleet.fly`):
   the two vehicles' side by side (:func:`~gcs_bridge.mavlink.run_flows`).
 - ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
   received after its mission was verified) is within the waypoint radius of its target
-  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds); with
+  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds, at least
+  ``min_wait_s``); with
   ``realtime`` it ends a wall-clock minute (over ``speedup``) after the last one began.
   Where the drone is then is what it observes from: a fix within the waypoint radius of a
   cell centre counts as that centre, anything else as the exact fix; its pictures are
@@ -463,7 +464,8 @@ class MavlinkFleet:
             end = self._minute_started + cfg.sim_to_wall(60.0)
             self._wait(lambda: False, max(end - self.clock(), 0.0))
             return
-        bound = self._flight_started + cfg.sim_to_wall(cfg.minute_s) - self.clock()
+        wait = max(cfg.sim_to_wall(cfg.minute_s), cfg.min_wait_s)
+        bound = self._flight_started + wait - self.clock()
         if not self._wait(self._all_reached, max(bound, 0.0)):
             self.counters.lockstep_timeouts += 1
             late = [str(d.sysid) for d in self.drones if not self._reached(d)]

@@ -33,7 +33,9 @@ class LoopConfig:
     ``gcs_bridge.cli.run.DEFAULT_SPEEDUP``). ``realtime``:
     minutes last a wall-clock minute over ``speedup``. ``acceptance_radius_m``: the
     waypoints' radius, also how close a fix must be to count as the cell centre.
-    ``minute_s``: the longest wait for the drones, in simulated seconds. ``hold_s``: how long
+    ``minute_s``: the longest wait for the drones, in simulated seconds, but never less than
+    ``min_wait_s`` wall seconds (at a high speed-up a simulated minute is shorter than a
+    vehicle or ground station held up on a busy machine may lag). ``hold_s``: how long
     a drone holds at its waypoint (an hour: until its next mission, its goal fixed at the
     cell centre). ``upload_attempts``:
     verified uploads tried before a drone keeps its last plan. ``discover_s``: how long to
@@ -45,6 +47,7 @@ class LoopConfig:
     realtime: bool = False
     acceptance_radius_m: float = 2.0
     minute_s: float = 60.0
+    min_wait_s: float = 1.0
     hold_s: float = 3600.0
     upload_attempts: int = 3
     discover_s: float = 15.0
