@@ -11,8 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import numpy as np
-
 from sim.vehicle.kinematics import norm
 from sim.vehicle.link import mavlink
 from sim.vehicle.modes import FlightMode, custom_mode
