@@ -1,7 +1,7 @@
 """The simulated multirotor: link, mission server, commands, navigation, fences and failsafe.
 
 :meth:`Autopilot.step` is one tick: read the link, fly ``speedup`` times the elapsed clock
-time in sub-steps, check the ground-station heartbeat, run the transfers' timers and send
+time in sub-steps (those after it has come to rest only add to its clock), check the ground-station heartbeat, run the transfers' timers and send
 the telemetry that is due. :meth:`Autopilot.run` is event-driven: it ticks when a frame
 arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as
 fast as the link carries frames (a ground station is measured, not the vehicle's clock);
@@ -221,8 +221,12 @@ class Autopilot:
             self.sim_time += sim_dt
         else:
             n = max(1, math.ceil(sim_dt / self.config.max_substep_s)) if sim_dt > 0 else 0
-            for _ in range(n):
+            for k in range(1, n + 1):
                 self._fly(sim_dt / n)
+                left = sim_dt / n * (n - k)
+                if k < n and self._rests_through(left):  # come to rest: the steps left are too
+                    self.sim_time += left
+                    break
         self._check_failsafe(now)
         self.server.tick()
         self._send_events()
