@@ -73,6 +73,10 @@ class MavlinkFleet:
     #: while a planner thinks, what has arrived is handled this often (wall s), not as it
     #: arrives: each wake-up would take the interpreter from the planner's thread
     PUMP_WHILE_DECIDING_S = 0.05
+    #: the shortest retransmission timeout of a transfer (wall s): a vehicle answers in
+    #: 1-3 ms, but one that is flying, or waiting for a core of a busy machine, may take
+    #: tens of ms, and every early resend is a frame more for both sides to handle
+    RESEND_FLOOR_S = 0.05
 
     def __init__(
         self,
@@ -92,7 +96,9 @@ class MavlinkFleet:
         self.link = FanoutLink(vehicles.links, self._on_message)
         station_config = StationConfig(
             link_loss_timeout_s=config.link_loss_timeout_s,
-            transfer=TransferConfig(),  # RTT-adaptive; gives up when the vehicle falls silent
+            # RTT-adaptive, but never resending within RESEND_FLOOR_S; gives up when the
+            # vehicle falls silent
+            transfer=TransferConfig(min_timeout_s=self.RESEND_FLOOR_S),
             command=CommandConfig(timeout_s=1.0, max_retries=3),
         )
         self.station = GroundStation(self.link, config=station_config, on_lost=self._on_lost)
