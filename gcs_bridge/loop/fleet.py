@@ -570,5 +570,6 @@ class MavlinkFleet:
             for drone in self.drones:
                 if drone.live:
                     self._mode(drone, FlightMode.RTL)
+        self.vehicles.terminate()  # they stop while our links close
         self.station.close()
         self.vehicles.close()

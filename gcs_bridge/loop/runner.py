@@ -233,6 +233,7 @@ def run_loop(
             writer.extra["mavlink"] = fleet.summary()
             separation, incursions = fleet.safety()
             result.summary.update(min_drone_separation_m=separation, keepout_incursions=incursions)
+            fleet.vehicles.terminate()  # spawned vehicles stop while the files are finished
         glue.flush_bus()
         writer.finish(result.summary)
         state = "finished"
@@ -245,6 +246,8 @@ def run_loop(
         writer.abort(f"failed: {exc}")
         raise
     finally:
+        if fleet is not None:
+            fleet.vehicles.terminate()  # spawned ones stop while the publisher closes
         publisher.close(state, result.summary if state == "finished" else None)
         if fleet is not None:
             fleet.close()
