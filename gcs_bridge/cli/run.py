@@ -31,10 +31,10 @@ from gcs_bridge.mavlink.link import check_url
 SURVEILLANCE = ("uncertainty", "myopic", "none")
 SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
 #: simulated seconds per wall second of spawned vehicles: a minute's move (20 m at up to
-#: 10 m/s, or a 20 m descent at 1.5 m/s) then takes 0.11-0.27 s, the lockstep bound (a
-#: simulated minute) is 1.2 s, and the vehicles still fly in 0.1 s simulated steps
-#: (docs/loopback.md, "Time")
-DEFAULT_SPEEDUP = 50.0
+#: 10 m/s, or a 20 m descent at 1.5 m/s) then takes 0.03-0.07 s, the lockstep bound is its
+#: floor of 1 s of wall time, and the vehicles still fly in 0.1 s simulated steps, about
+#: 11 % of a core while they move (docs/loopback.md, "Time")
+DEFAULT_SPEEDUP = 200.0
 
 
 def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None:

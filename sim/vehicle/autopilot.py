@@ -1,11 +1,12 @@
 """The simulated multirotor: link, mission server, commands, navigation, fences and failsafe.
 
 :meth:`Autopilot.step` is one tick: read the link, fly ``speedup`` times the elapsed clock
-time in sub-steps (those after it has come to rest only add to its clock), check the ground-station heartbeat, run the transfers' timers and send
-the telemetry that is due. :meth:`Autopilot.run` is event-driven: it ticks when a frame
-arrives or the next timer (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as
-fast as the link carries frames (a ground station is measured, not the vehicle's clock);
-flight is integrated at least ``loop_hz`` times a second while armed and moving.
+time in sub-steps (those after it has come to rest only add to its clock), check the
+ground-station heartbeat, run the transfers' timers and send the telemetry that is due.
+:meth:`Autopilot.run` is event-driven: it ticks when a frame arrives or the next timer
+(:meth:`Autopilot.next_due`) falls due, so the vehicle answers as fast as the link carries
+frames (a ground station is measured, not the vehicle's clock); flight is integrated at
+least ``loop_hz`` times a second while armed and moving.
 
 A vehicle at rest (armed, hovering, holding or braked at a fence where it is: an integration
 step that left its state, attitude, mission and fence status exactly as they were) does no

@@ -77,21 +77,22 @@ def test_tracks_hold_every_fix_and_the_tlogs_read_back_with_pymavlink(spawned):
     with (out / "tracks.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == ["t_min", "sysid", "lat", "lon", "alt_m", "row", "col", "level"]
-    for sysid in ("1", "2"):
-        mine = [r for r in rows if r["sysid"] == sysid]
+    for sysid in (1, 2):
+        mine = [r for r in rows if r["sysid"] == str(sysid)]
         minutes = [float(r["t_min"]) for r in mine]
         assert minutes == sorted(minutes) and minutes[-1] > 16
-        assert len(mine) > 17 * 5  # many fixes a minute, not one
-    for sysid in (1, 2):
         tlog = str(out / f"vehicle-{sysid}.tlog")
         log = mavutil.mavlink_connection(tlog, dialect="ardupilotmega")
-        kinds, sources = set(), set()
+        kinds, sources, fixes = set(), set(), 0
         while (msg := log.recv_match()) is not None:
             kinds.add(msg.get_type())
             sources.add(msg.get_srcSystem())
+            fixes += msg.get_type() == "GLOBAL_POSITION_INT"
         log.close()
         assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "MISSION_ACK"} <= kinds
         assert sources == {sysid, 255}  # the vehicle and the ground station, nothing else
+        # every fix, but the few that came before the vehicle was found; many a minute
+        assert fixes - 10 <= len(mine) <= fixes and len(mine) > 17 * 2
 
 
 def test_positions_come_from_telemetry_and_match_the_planned_cells(spawned):
