@@ -116,7 +116,7 @@ def _children_cpu() -> float:
 def _per_run(spent: Counter[str], runs: int) -> dict[str, float]:
     """Each part's mean over the runs, and what the parts leave of the wall time."""
     out = {k: round(v / runs, 3) for k, v in spent.items() if k != "wall_s"}
-    parts = sum(spent[k] for k in [*PARTS.values(), "deciding_s"] if k in spent)
+    parts = sum(spent[k] for k in set(PARTS.values()))  # deciding_s: both runs
     out["rest_s"] = round((spent["wall_s"] - parts) / runs, 3)
     return out
 

@@ -1,8 +1,9 @@
 """The simulated multirotor: link, mission server, commands, navigation, fences and failsafe.
 
 :meth:`Autopilot.step` is one tick: read the link, fly ``speedup`` times the elapsed clock
-time in sub-steps (those after it has come to rest only add to its clock), check the
-ground-station heartbeat, run the transfers' timers and send the telemetry that is due.
+time in sub-steps (those after it has come to rest only add to its clock; the link is read
+again every ``POLL_SUBSTEPS`` of them), check the ground-station heartbeat, run the
+transfers' timers and send the telemetry that is due.
 :meth:`Autopilot.run` is event-driven: it ticks when a frame arrives or the next timer
 (:meth:`Autopilot.next_due`) falls due, so the vehicle answers as fast as the link carries
 frames (a ground station is measured, not the vehicle's clock); flight is integrated at
@@ -48,6 +49,11 @@ def _same_goal(a: np.ndarray, b: np.ndarray) -> bool:
         for x, y in zip(a[:2], b[:2], strict=True)
     )
 
+
+#: while a tick integrates, the link is read every this many sub-steps, so a transfer is
+#: answered within a few of them rather than after the tick's whole flight (at speed-up 200
+#: a 50 Hz tick is 40 sub-steps)
+POLL_SUBSTEPS = 4
 
 #: the largest roll and pitch shown (rad)
 _MAX_TILT = 0.6
@@ -228,6 +234,9 @@ class Autopilot:
                 if k < n and self._rests_through(left):  # come to rest: the steps left are too
                     self.sim_time += left
                     break
+                if k % POLL_SUBSTEPS == 0 and k < n:  # answer what came meanwhile
+                    for msg in self.link.recv():
+                        self._handle(msg)
         self._check_failsafe(now)
         self.server.tick()
         self._send_events()
