@@ -470,8 +470,7 @@ class MavlinkFleet:
             end = self._minute_started + cfg.sim_to_wall(60.0)
             self._wait(lambda: False, max(end - self.clock(), 0.0))
             return
-        wait = max(cfg.sim_to_wall(cfg.minute_s), cfg.min_wait_s)
-        bound = self._flight_started + wait - self.clock()
+        bound = self._flight_started + cfg.lockstep_wait_s() - self.clock()
         if not self._wait(self._all_reached, max(bound, 0.0)):
             self.counters.lockstep_timeouts += 1
             late = [str(d.sysid) for d in self.drones if not self._reached(d)]

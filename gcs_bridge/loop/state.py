@@ -56,6 +56,10 @@ class LoopConfig:
     def sim_to_wall(self, seconds: float) -> float:
         return seconds / self.speedup
 
+    def lockstep_wait_s(self) -> float:
+        """The longest wait for the drones to reach their cells, wall seconds."""
+        return max(self.sim_to_wall(self.minute_s), self.min_wait_s)
+
 
 @dataclass(frozen=True)
 class Fix:

@@ -141,3 +141,16 @@ def test_the_fence_guard_with_its_free_ball_answers_as_sampling_does():
             want = FenceGuard([exclusion], [inclusion], max_alt=max_alt).limit(p, q)
             assert np.array_equal(got[0], want[0]) and got[1] == want[1]
             p = got[0]
+
+
+def test_a_tick_stops_integrating_once_the_vehicle_is_at_rest_and_its_clock_still_runs(
+    monkeypatch,
+):
+    h = _hovering(speedup=200.0)  # a 20 ms tick is 4 simulated seconds, 40 steps
+    assert h.ap.resting
+    calls = _counting_steps(monkeypatch)
+    before = h.ap.sim_time
+    h.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 100_000)  # wakes it
+    assert calls[0] == 1  # one step finds it at rest; the other 39 are not flown
+    assert h.ap.resting
+    assert h.ap.sim_time - before == pytest.approx(4.0)

@@ -60,3 +60,22 @@ def test_a_faster_clock_flies_the_same_flight_in_simulated_time(speedup):
     tick_sim_s = TICK_S * speedup  # an event is seen at the end of the tick it falls in
     for (_, t), (_, t_ref) in zip(reached, ref_reached, strict=True):
         assert t == pytest.approx(t_ref, abs=tick_sim_s + 1e-6)
+
+
+def test_a_tick_of_many_steps_answers_what_arrives_while_it_integrates():
+    h = Harness(VehicleConfig(home=HOME, speedup=200.0))  # a 20 ms tick: 40 steps
+    h.command(M.MAV_CMD_DO_SET_MODE, 1, 4)  # GUIDED
+    h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 60.0)  # climbing: every step is flown
+    h.take()
+    fly, sent = h.ap._fly, []
+
+    def fly_then_a_request(dt: float) -> None:
+        fly(dt)
+        if not sent:  # during the tick's first step, as a frame would arrive
+            sent.append(True)
+            h.send(M.MAVLink_mission_request_list_message(1, 1, 0))
+
+    h.ap._fly = fly_then_a_request  # type: ignore[method-assign]
+    h.tick(0.02)
+    assert sent and len(h.take("MISSION_COUNT")) == 1  # answered within the same tick
