@@ -12,7 +12,8 @@ them where to go (:meth:`MavlinkFleet.fly`):
   the two vehicles' side by side (:func:`~gcs_bridge.mavlink.run_flows`).
 - ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
   received after its mission was verified) is within the waypoint radius of its target
-  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds); with
+  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds, at least
+  ``min_wait_s``); with
   ``realtime`` it ends a wall-clock minute (over ``speedup``) after the last one began.
   Where the drone is then is what it observes from: a fix within the waypoint radius of a
   cell centre counts as that centre, anything else as the exact fix; its pictures are
@@ -72,6 +73,10 @@ class MavlinkFleet:
     #: while a planner thinks, what has arrived is handled this often (wall s), not as it
     #: arrives: each wake-up would take the interpreter from the planner's thread
     PUMP_WHILE_DECIDING_S = 0.05
+    #: the shortest retransmission timeout of a transfer (wall s): a vehicle answers in
+    #: 1-3 ms, but one that is flying, or waiting for a core of a busy machine, may take
+    #: tens of ms, and every early resend is a frame more for both sides to handle
+    RESEND_FLOOR_S = 0.05
 
     def __init__(
         self,
@@ -91,7 +96,9 @@ class MavlinkFleet:
         self.link = FanoutLink(vehicles.links, self._on_message)
         station_config = StationConfig(
             link_loss_timeout_s=config.link_loss_timeout_s,
-            transfer=TransferConfig(),  # RTT-adaptive; gives up when the vehicle falls silent
+            # RTT-adaptive, but never resending within RESEND_FLOOR_S; gives up when the
+            # vehicle falls silent
+            transfer=TransferConfig(min_timeout_s=self.RESEND_FLOOR_S),
             command=CommandConfig(timeout_s=1.0, max_retries=3),
         )
         self.station = GroundStation(self.link, config=station_config, on_lost=self._on_lost)
@@ -463,7 +470,7 @@ class MavlinkFleet:
             end = self._minute_started + cfg.sim_to_wall(60.0)
             self._wait(lambda: False, max(end - self.clock(), 0.0))
             return
-        bound = self._flight_started + cfg.sim_to_wall(cfg.minute_s) - self.clock()
+        bound = self._flight_started + cfg.lockstep_wait_s() - self.clock()
         if not self._wait(self._all_reached, max(bound, 0.0)):
             self.counters.lockstep_timeouts += 1
             late = [str(d.sysid) for d in self.drones if not self._reached(d)]
@@ -562,5 +569,6 @@ class MavlinkFleet:
             for drone in self.drones:
                 if drone.live:
                     self._mode(drone, FlightMode.RTL)
+        self.vehicles.terminate()  # they stop while our links close
         self.station.close()
         self.vehicles.close()
