@@ -39,6 +39,8 @@ from sim.pcg64 import integers, state_address
 
 __all__ = ["CompiledSearch", "RuleTable", "SearchTables", "expected_capture"]
 
+_NEAR_KEPT = 16  # sets of axes whose per-cell verdicts are kept
+
 
 class SearchTables:
     """The model's geometry as arrays: moves, pictures (lazily), approach penalties."""
@@ -66,6 +68,8 @@ class SearchTables:
         self.pic_count = np.zeros(n * N_MOVES, dtype=np.int64)
         self.windows = np.zeros((0, 5))
         self._new: list[np.ndarray] = []
+        self._reached: dict[tuple[int, int], frozenset[int]] = {}
+        self._near: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
 
     def cell(self, p: Position) -> int:
         _, cols, levels = self.shape
@@ -77,17 +81,43 @@ class SearchTables:
 
     def near_axes(self, aoas, cells: set[int]) -> np.ndarray:
         """Per cell: within D_m of one of the axes of advance (2-D, any altitude); only
-        ``cells`` (those a search can reach) are looked at, the others are left False."""
-        out = np.zeros(len(self.coords), dtype=np.bool_)
-        if aoas:
-            for i in cells:
-                out[i] = self._model.near_axes(self.position(i), aoas)
-        return out
+        ``cells`` (those a search can reach) are looked at, the others are left False.
+
+        The verdicts are kept per set of axes (an axis is flown for several minutes) and
+        per cell: a later decision looks only at the cells no earlier one did."""
+        if not aoas:
+            return np.zeros(len(self.coords), dtype=np.bool_)
+        known = self._near.get(aoas)
+        if known is None:
+            if len(self._near) >= _NEAR_KEPT:
+                self._near.pop(next(iter(self._near)))
+            known = self._near[aoas] = (np.zeros(len(self.coords), np.bool_),
+                                        np.zeros(len(self.coords), np.bool_))
+        near, looked = known
+        for i in cells:
+            if not looked[i]:
+                near[i] = self._model.near_axes(self.position(i), aoas)
+                looked[i] = True
+        return near & looked
 
     def reach(self, drones: tuple[Position, Position], depth: int) -> set[int]:
         """List the pictures of every move a search of ``depth`` may make; returns the cells
-        its moves can lead to."""
-        frontier = {self.cell(d) for d in drones}
+        its moves can lead to (the union of each drone's, kept per cell and depth)."""
+        reached: set[int] = set()
+        for d in drones:
+            key = (self.cell(d), depth)
+            cells = self._reached.get(key)
+            if cells is None:
+                cells = self._reached[key] = frozenset(self._reach_from(key[0], depth))
+            reached |= cells
+        if self._new:
+            self.windows = np.ascontiguousarray(np.concatenate([self.windows, *self._new]))
+            self._new = []
+        return reached
+
+    def _reach_from(self, start: int, depth: int) -> set[int]:
+        """The cells ``depth`` moves from ``start`` can lead to, each move's pictures listed."""
+        frontier = {start}
         seen = set(frontier)
         reached: set[int] = set()
         total = len(self.windows) + sum(len(w) for w in self._new)
@@ -110,9 +140,6 @@ class SearchTables:
                         seen.add(q)
                         nxt.add(q)
             frontier = nxt
-        if self._new:
-            self.windows = np.ascontiguousarray(np.concatenate([self.windows, *self._new]))
-            self._new = []
         return reached
 
 
