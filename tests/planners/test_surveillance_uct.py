@@ -194,3 +194,46 @@ def test_expected_capture_is_bit_for_bit_the_dense_sum(now, seen, seed):
     a = np.array(now, dtype=np.float64).reshape(-1, 5)
     b = np.array(seen, dtype=np.float64).reshape(-1, 5)
     assert expected_capture(value, a, b) == _capture_oracle(value, a, b)
+
+
+def _reach_by_bfs(drones, depth):
+    """The cells a search of ``depth`` can reach: a breadth-first walk from both drones."""
+    frontier = {TABLES.cell(d) for d in drones}
+    reached: set[int] = set()
+    for _ in range(depth):
+        frontier = {int(q) for c in frontier for q in TABLES.dest[c] if q >= 0}
+        reached |= frontier
+    return reached
+
+
+@settings(max_examples=30, deadline=None)
+@given(positions, positions, st.integers(1, 3))
+def test_reach_kept_per_drone_is_the_walk_from_both_drones_with_every_move_pictured(p1, p2, depth):
+    tables = SearchTables(SurveillanceModel(SC, CFG, np.zeros((3, *SC.shape))), SHAPE)
+    tables.reach((p1, (0, 0, 0)), depth)  # an earlier decision fills part of the tables
+    reached = tables.reach((p1, p2), depth)
+    assert reached == _reach_by_bfs((p1, p2), depth)
+    for c in _reach_by_bfs((p1, p2), depth - 1) | {tables.cell(p1), tables.cell(p2)}:
+        for m in range(7):
+            q = int(tables.dest[c, m])
+            if q < 0:
+                continue
+            k = c * 7 + m
+            start, count = tables.pic_start[k], tables.pic_count[k]
+            want = tables._model.pictures(tables.position(c), tables.position(q))
+            assert np.array_equal(tables.windows[start:start + count], want)
+
+
+def test_axis_proximity_kept_across_decisions_is_what_the_model_says():
+    tables = SearchTables(SurveillanceModel(SC, CFG, np.zeros((3, *SC.shape))), SHAPE)
+    model = tables._model
+    axes = (EAST_WEST,)
+    first = tables.reach(((5, 1, 3), (1, 1, 3)), 2)
+    tables.near_axes(axes, first)
+    later = tables.reach(((5, 8, 3), (8, 8, 3)), 2)
+    near = tables.near_axes(axes, later)
+    assert near.any() and not near.all()
+    for i in later:
+        assert near[i] == model.near_axes(tables.position(i), axes)
+    assert not tables.near_axes((), later).any()
+    assert tables.near_axes((DIAGONAL,), later).tolist() != near.tolist()
