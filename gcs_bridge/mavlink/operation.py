@@ -6,7 +6,8 @@ target and addressed to us), ``poll()`` checks the one timer. Timeouts and retri
 here once: when the timer expires the operation either retries (the subclass resends) or
 finishes with its timeout outcome: after ``max_retries`` consecutive timeouts without
 progress (a retry budget; None for none), or when the subclass says it cannot go on
-(:meth:`Operation._can_retry`: transfers give up only when the vehicle has gone silent).
+(:meth:`Operation._can_retry`: transfers give up when the vehicle has gone silent, or is
+heard but has moved nothing forward for a while).
 The operation notes when its target was last heard from (any message of that system).
 Every operation finishes exactly once, through :meth:`Operation._finish`.
 """

@@ -10,9 +10,19 @@ Timers and giving up (what a lossy radio needs):
   round trip (RFC 6298, shared by every transfer with that vehicle): milliseconds on a
   loopback link, a little over the round trip on a 300 ms radio.
 - A transfer gives up when the vehicle has been silent (no message at all, heartbeats
-  included) for ``link_timeout_s``, when nothing moved it forward for ``stall_timeout_s``
-  (a vehicle that heartbeats but ignores the protocol), or, only if one is set, after
-  ``max_retries`` consecutive timeouts: never after a fixed count of lost frames otherwise.
+  included) for ``link_timeout_s``, when it is heard but no item has crossed the link for
+  ``stall_timeout_s``, or, only if one is set, after ``max_retries`` consecutive timeouts:
+  never after a fixed count of lost frames otherwise. An item crossed when, within the
+  current attempt, an upload's vehicle asks for the next one (item 0 is the one it asks for
+  first, its request proves nothing arrived) or a download's item arrives; the answer to
+  ``MISSION_COUNT`` or ``MISSION_REQUEST_LIST`` alone is not one. So a vehicle that keeps
+  taking part, abandoning transfers on a lossy link and taking the restarted ones up again
+  from item 0 (MAVSDK's server, about one item in 32 at 50 % loss each way), is followed for
+  as long as items reach it, however far the attempts get; one that heartbeats but ignores
+  the protocol, or answers the first message of every attempt and never takes or serves an
+  item, is given up on after ``stall_timeout_s`` (about ten restarts). A vehicle that moves
+  items in every attempt but drops each at the same point is retried while it is heard:
+  ``max_retries`` does not bound restarts, a cancel does.
 - In an upload the vehicle leads (the receiver re-requests, as the protocol has it): what
   it asked for and did not answer is resent in a burst of at most ``resend_burst`` copies
   on the round-trip timer (a lost item costs a few round trips), then the link is left
@@ -118,18 +128,19 @@ class TransferConfig:
     messages, see :mod:`mission.roundtrip`); then the timeout adapts to the round trip, within
     ``min_timeout_s`` (default 10 ms) and ``max_timeout_s`` (default 3 s).
     ``link_timeout_s``: give up when nothing at all has been heard from the vehicle for this
-    long (default 5 s, ArduPilot's ``FS_GCS_TIMEOUT``). ``stall_timeout_s``: give up when the
-    transfer has not moved forward for this long although the vehicle is heard (default
-    30 s). ``restart_after_s``: an upload the vehicle has not requested anything of for this
-    long is started again (default 3 s: MAVSDK's server abandons silently after 5 requests
+    long (default 5 s, ArduPilot's ``FS_GCS_TIMEOUT``). ``stall_timeout_s``: give up when no
+    item has crossed the link for this long although the vehicle is heard (default 30 s,
+    about ten restarts; a restarted attempt counts from its first item, see above).
+    ``restart_after_s``: an upload the vehicle has not requested anything of for this long
+    is started again (default 3 s: MAVSDK's server abandons silently after 5 requests
     0.5 s apart; ArduPilot re-requests every second, PX4 every 250 ms, and both send
     ``OPERATION_CANCELLED`` when they give up). ``resend_burst``: an upload resends an
     unanswered message at most this many times in a row on the round-trip timer (default 8)
     before it leaves the link quiet for ``vehicle_turn_s`` (default 0.75 s, at least one
     round-trip timeout: longer than the re-request timers of MAVSDK, 0.5 s, PX4, 0.25 s, and
     the simulated vehicle, 0.25 s or two round trips) for the vehicle's own re-request.
-    ``max_retries``: a retry budget (consecutive timeouts without progress, quiet turns
-    included), or None (default): retry for as long as the vehicle is heard.
+    ``max_retries``: a retry budget (consecutive timeouts without an answer, quiet turns
+    included), or None (default): retry for as long as the vehicle is heard and takes part.
     """
 
     timeout_s: float = 0.25
@@ -238,6 +249,9 @@ class _Transfer(Operation[TransferOutcome]):
             self.rtt.observe(self._clock.now() - self._probe[1], self._probe[2])
             self._probe = None
 
+    #: what did not happen for ``stall_timeout_s`` when a heard vehicle is given up on
+    _stalled = "no item crossed the link"
+
     def _silence(self) -> float:
         return self._clock.now() - self.last_heard
 
@@ -253,7 +267,9 @@ class _Transfer(Operation[TransferOutcome]):
         if self._silence() >= self.config.link_timeout_s:
             return f"; nothing heard from the vehicle for {self._silence():.1f} s (link lost)"
         if self._clock.now() - self.last_progress >= self.config.stall_timeout_s:
-            return f"; no progress for {self.config.stall_timeout_s:g} s"
+            restarts = f" in {self.restarts + 1} attempts" if self.restarts else ""
+            stall = self.config.stall_timeout_s
+            return f"; the vehicle is heard but {self._stalled} for {stall:g} s{restarts}"
         return f"; {self._retries} retries without progress"
 
     # -- outcomes ------------------------------------------------------------------
@@ -366,10 +382,10 @@ class Upload(_Transfer):
             return
         if seq > self._highest:
             self._highest = seq
+            self._best = max(self._best, seq)
             self._retries = 0
-            if seq > self._best:
-                self._best = seq
-                self._progress()
+            if seq > 0:
+                self._progress()  # item seq - 1 reached the vehicle in this attempt
         self._step = Step.SEND_ITEMS
         self._send_item(seq)
 
@@ -495,7 +511,7 @@ class Download(_Transfer):
         kind = msg.get_type()
         if kind == "MISSION_COUNT" and self._step is Step.REQUEST_LIST:
             self._answered(_LIST)
-            self._progress()
+            self._retries = 0  # an answer, but no item yet: not progress (see the module)
             self._moved_at = self._clock.now()
             self.count = msg.count
             self._step = Step.REQUEST_ITEMS
@@ -551,6 +567,8 @@ class Download(_Transfer):
 
 class Clear(_Transfer):
     """Clear the vehicle's ``mission_type`` plan (``MISSION_CLEAR_ALL``)."""
+
+    _stalled = "never answered"
 
     def _begin(self) -> None:
         self._step = Step.CLEAR_ALL

@@ -273,6 +273,133 @@ def test_download_starts_again_when_the_vehicle_stops_serving_it():
     assert list(download.outcome.items) == items
 
 
+HEARTBEAT = from_vehicle(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3))
+
+
+def drive(op, sender, clock, answer, until_s=600.0):
+    """Run ``op`` against a vehicle that heartbeats at every timeout and answers each message
+    ``sender`` got with ``answer(msg)`` (a list of messages), until it finishes or ``until_s``."""
+    seen = 0
+    while not op.done and clock.now() < until_s:
+        while seen < len(sender.sent) and not op.done:
+            seen += 1
+            for reply in answer(sender.sent[seen - 1]):
+                op.handle(reply)
+        if not op.done:
+            expire(op, clock)
+            op.handle(HEARTBEAT)
+
+
+class DroppingUploadServer:
+    """MAVSDK's server over a bad link: each attempt is abandoned silently (heartbeats go on)
+    once it holds item ``drops[k]``, while it is busy ``MISSION_COUNT`` is ignored, and a
+    new attempt starts from item 0."""
+
+    def __init__(self, n, drops):
+        self.n, self.drops, self.attempts, self.next = n, list(drops), 0, None
+
+    def __call__(self, msg):
+        kind = msg.get_type()
+        if kind == "MISSION_COUNT" and self.next is None:
+            self.attempts += 1
+            self.next = 0
+            return [request(0)]
+        if kind != "MISSION_ITEM_INT" or msg.seq != self.next:
+            return []  # busy, or a duplicate: ignored
+        if self.drops and msg.seq == self.drops[0]:
+            self.drops.pop(0)
+            self.next = None  # its requests for the next item were all lost: it abandons
+            return []
+        if msg.seq == self.n - 1:
+            self.next = None
+            return [ack(ACCEPTED)]
+        self.next += 1
+        return [request(self.next)]
+
+
+def test_upload_follows_a_vehicle_that_keeps_dropping_it_and_starting_again_from_item_0():
+    """The attempts after the first get no further than it for longer than stall_timeout_s:
+    each restarted attempt moves items again, so the vehicle is still taking part."""
+    drops = [15] + [12] * 14
+    upload, sender, clock = make_upload(waypoints(20))
+    vehicle = DroppingUploadServer(20, drops)
+    upload.start()
+    drive(upload, sender, clock, vehicle)
+    assert upload.outcome.ok, upload.outcome.describe()
+    assert upload.outcome.restarts == len(drops) == vehicle.attempts - 1
+    assert clock.now() > 1.2 * CONFIG.stall_timeout_s
+
+
+def test_upload_gives_up_on_a_heard_vehicle_that_takes_no_item_in_any_attempt():
+    """It heartbeats and asks for item 0 after every MISSION_COUNT but never for item 1."""
+    upload, sender, clock = make_upload(waypoints(5))
+    vehicle = DroppingUploadServer(5, [0] * 1000)
+    upload.start()
+    drive(upload, sender, clock, vehicle)
+    assert upload.outcome.result is Result.TIMEOUT
+    assert "heard but no item crossed the link" in upload.outcome.detail
+    assert CONFIG.stall_timeout_s <= clock.now() < CONFIG.stall_timeout_s + 5
+    assert upload.outcome.restarts >= 5
+
+
+def test_upload_gives_up_on_a_heard_vehicle_that_ignores_the_protocol():
+    upload, sender, clock = make_upload(waypoints(5))
+    upload.start()
+    drive(upload, sender, clock, lambda _msg: [])
+    assert set(sender.types()) == {"MISSION_COUNT"}
+    assert upload.outcome.result is Result.TIMEOUT
+    assert "never requested" in upload.outcome.detail
+    assert "heard but no item crossed the link" in upload.outcome.detail
+    assert CONFIG.stall_timeout_s <= clock.now() < CONFIG.stall_timeout_s + 5
+
+
+class DroppingDownloadServer:
+    """A vehicle that answers every ``MISSION_REQUEST_LIST`` and serves the attempt's items
+    in order up to ``serves[k]`` (all of them when the list runs out), then no more."""
+
+    def __init__(self, items, serves):
+        self.items, self.serves, self.limit = items, list(serves), 0
+
+    def __call__(self, msg):
+        kind = msg.get_type()
+        if kind == "MISSION_REQUEST_LIST":
+            self.limit = self.serves.pop(0) if self.serves else len(self.items)
+            return [count(len(self.items))]
+        if kind == "MISSION_REQUEST_INT" and msg.seq < self.limit:
+            return [item_msg(self.items[msg.seq])]
+        return []
+
+
+def test_download_follows_a_vehicle_that_keeps_dropping_it():
+    items = waypoints(10)
+    download, sender, clock = make_download()
+    download.start()
+    drive(download, sender, clock, DroppingDownloadServer(items, [6] + [4] * 14))
+    assert download.outcome.ok, download.outcome.describe()
+    assert list(download.outcome.items) == items
+    assert download.outcome.restarts == 15
+    assert clock.now() > 1.2 * CONFIG.stall_timeout_s
+
+
+def test_download_gives_up_on_a_heard_vehicle_that_answers_the_list_but_serves_nothing():
+    download, sender, clock = make_download()
+    download.start()
+    drive(download, sender, clock, DroppingDownloadServer(waypoints(3), [0] * 1000))
+    assert download.outcome.result is Result.TIMEOUT
+    assert "item 0 of 3 never arrived" in download.outcome.detail
+    assert "heard but no item crossed the link" in download.outcome.detail
+    assert CONFIG.stall_timeout_s <= clock.now() < CONFIG.stall_timeout_s + 5
+    assert download.outcome.restarts >= 5
+
+
+def test_clear_gives_up_on_a_heard_vehicle_that_never_acknowledges():
+    clock, sender = FakeClock(), Recorder()
+    clear = Clear(MissionType.MISSION, VEHICLE, GCS, sender, clock, CONFIG)
+    clear.start()
+    drive(clear, sender, clock, lambda _msg: [])
+    assert clear.outcome.result is Result.TIMEOUT
+    assert "heard but never answered" in clear.outcome.detail
+
 def test_upload_tolerates_ardupilot_invalid_sequence_nack():
     upload, sender, clock = make_upload(waypoints(4))
     upload.start()
