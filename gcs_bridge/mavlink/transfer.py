@@ -139,7 +139,7 @@ class TransferConfig:
     before it leaves the link quiet for ``vehicle_turn_s`` (default 0.75 s, at least one
     round-trip timeout: longer than the re-request timers of MAVSDK, 0.5 s, PX4, 0.25 s, and
     the simulated vehicle, 0.25 s or two round trips) for the vehicle's own re-request.
-    ``max_retries``: a retry budget (consecutive timeouts without an answer, quiet turns
+    ``max_retries``: a retry budget (consecutive timeouts without a new answer, quiet turns
     included), or None (default): retry for as long as the vehicle is heard and takes part.
     """
 

@@ -400,6 +400,7 @@ def test_clear_gives_up_on_a_heard_vehicle_that_never_acknowledges():
     assert clear.outcome.result is Result.TIMEOUT
     assert "heard but never answered" in clear.outcome.detail
 
+
 def test_upload_tolerates_ardupilot_invalid_sequence_nack():
     upload, sender, clock = make_upload(waypoints(4))
     upload.start()
