@@ -156,6 +156,8 @@ MAVSDK_CASES = [
     pytest.param(100, 0.1, 9, marks=_LONG), pytest.param(50, 0.3, 10, marks=_LONG),
     pytest.param(50, 0.3, 11, marks=_LONG), pytest.param(10, 0.5, 13, marks=_LONG),
     pytest.param(100, 0.3, 14, marks=_LONG), pytest.param(20, 0.5, 15, marks=_LONG),
+    pytest.param(50, 0.5, 16, marks=[_LONG, pytest.mark.timeout(1800)]),
+    pytest.param(100, 0.5, 17, marks=[_LONG, pytest.mark.timeout(3600)]),
 ]  # fmt: skip
 
 
