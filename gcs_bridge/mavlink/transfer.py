@@ -20,7 +20,7 @@ Timers and giving up (what a lossy radio needs):
   from item 0 (MAVSDK's server, about one item in 32 at 50 % loss each way), is followed for
   as long as items reach it, however far the attempts get; one that heartbeats but ignores
   the protocol, or answers the first message of every attempt and never takes or serves an
-  item, is given up on after ``stall_timeout_s`` (about ten restarts). A vehicle that moves
+  item, is given up on after ``stall_timeout_s`` (five to twenty restarts). A vehicle that moves
   items in every attempt but drops each at the same point is retried while it is heard:
   ``max_retries`` does not bound restarts, a cancel does.
 - In an upload the vehicle leads (the receiver re-requests, as the protocol has it): what
@@ -129,8 +129,10 @@ class TransferConfig:
     ``min_timeout_s`` (default 10 ms) and ``max_timeout_s`` (default 3 s).
     ``link_timeout_s``: give up when nothing at all has been heard from the vehicle for this
     long (default 5 s, ArduPilot's ``FS_GCS_TIMEOUT``). ``stall_timeout_s``: give up when no
-    item has crossed the link for this long although the vehicle is heard (default 30 s,
-    about ten restarts; a restarted attempt counts from its first item, see above).
+    item has crossed the link for this long although the vehicle is heard (default 60 s:
+    at 50 % loss each way one attempt in about 16 moves no item at MAVSDK's server, and
+    while the timers are still unlearned an attempt takes up to 11 s; a restarted attempt
+    counts from its first item, see above).
     ``restart_after_s``: an upload the vehicle has not requested anything of for this long
     is started again (default 3 s: MAVSDK's server abandons silently after 5 requests
     0.5 s apart; ArduPilot re-requests every second, PX4 every 250 ms, and both send
@@ -148,7 +150,7 @@ class TransferConfig:
     min_timeout_s: float = 0.01
     max_timeout_s: float = 3.0
     link_timeout_s: float = 5.0
-    stall_timeout_s: float = 30.0
+    stall_timeout_s: float = 60.0
     restart_after_s: float = 3.0
     resend_burst: int = 8
     vehicle_turn_s: float = 0.75

@@ -320,7 +320,7 @@ class DroppingUploadServer:
 def test_upload_follows_a_vehicle_that_keeps_dropping_it_and_starting_again_from_item_0():
     """The attempts after the first get no further than it for longer than stall_timeout_s:
     each restarted attempt moves items again, so the vehicle is still taking part."""
-    drops = [15] + [12] * 14
+    drops = [15] + [12] * 29
     upload, sender, clock = make_upload(waypoints(20))
     vehicle = DroppingUploadServer(20, drops)
     upload.start()
@@ -374,10 +374,10 @@ def test_download_follows_a_vehicle_that_keeps_dropping_it():
     items = waypoints(10)
     download, sender, clock = make_download()
     download.start()
-    drive(download, sender, clock, DroppingDownloadServer(items, [6] + [4] * 14))
+    drive(download, sender, clock, DroppingDownloadServer(items, [6] + [4] * 29))
     assert download.outcome.ok, download.outcome.describe()
     assert list(download.outcome.items) == items
-    assert download.outcome.restarts == 15
+    assert download.outcome.restarts == 30
     assert clock.now() > 1.2 * CONFIG.stall_timeout_s
 
 
