@@ -76,8 +76,9 @@ def _upload_through_radio(flavour: str, loss: float, seed: int, items: list, kin
     return list(vehicle.server.plans[kind])
 
 
-#: a test over the radio takes 3-20 s (more under load): the whole matrix runs with
-#: WILDFIRE_LONG_TESTS=1 (about 3 minutes), a cross-section of it by default
+#: a test over the radio takes 3-20 s (more under load; MAVSDK's server at 50 % loss minutes):
+#: the whole matrix runs with WILDFIRE_LONG_TESTS=1 (about 20 minutes), a cross-section of it
+#: by default
 _LONG = pytest.mark.skipif(
     not os.environ.get("WILDFIRE_LONG_TESTS"), reason="long: set WILDFIRE_LONG_TESTS=1"
 )
@@ -148,9 +149,12 @@ mavsdk = pytest.importorskip("mavsdk")
 #: MAVSDK's MissionRawServer re-requests 0.5 s after the last item it heard (duplicates
 #: included) and abandons an upload silently after 5 requests without progress; its download
 #: side sends at most 5 copies of an item. At 50 % loss each way 1 in 32 items loses all 5, and
-#: a restarted transfer starts from item 0: 50 items would need about 5 attempts each way, so
-#: 50 % runs with 10 and 20 items. Each lost request costs its 0.5 s: 50 items at 30 % take
-#: 12-30 s, 100 items 20-40 s.
+#: a restarted transfer starts from item 0: 50 items need about 5 attempts, 100 items about 25
+#: ((31/32)^100 = 4 % get through), which the station follows because every attempt moves
+#: items (it gives up on a heard vehicle only when none crossed for stall_timeout_s). Each lost
+#: request costs its 0.5 s: 50 items at 30 % take 12-30 s, 100 items 20-40 s; at 50 % (load
+#: 4-5 on 2 cores) 50 items took 42-167 s (upload 57 s with 3 restarts, download 11 s with 3),
+#: 100 items 470-720 s (upload 470-490 s with 24-30 restarts, download 31-39 s with 5-6).
 MAVSDK_CASES = [
     (50, 0.1, 8), (10, 0.5, 12),
     pytest.param(100, 0.1, 9, marks=_LONG), pytest.param(50, 0.3, 10, marks=_LONG),
