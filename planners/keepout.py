@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numba
@@ -38,18 +38,18 @@ import numpy as np
 from numba.extending import register_jitable
 
 from sim.airspace import (
+    DELTAS,
     MOVES,
     N_MOVES,
     Position,
     centre_on_fire_grid,
-    inside,
+    fire_cells_per_cell,
     joint_index,
     move,
     path_distance,
     segment_distance,
     split_joint,
     valid_joint_actions,
-    valid_moves,
 )
 from sim.drops import AOA, Drop
 from sim.scenario import AirspaceSpec, Scenario
@@ -117,9 +117,8 @@ class MoveRules:
         key = ("clear", p[:2])
         hit = self._memo.get(key)
         if hit is None:
-            x, y = centre_on_fire_grid(p, self.scenario)
-            metres = _clearance(x, y, self.axes(), self.scenario.cell_m)
-            hit = self._memo[key] = metres >= self.band_m
+            axes, cell_m, band_m, ratio = self._geometry()[:4]
+            hit = self._memo[key] = bool(_is_clear(p[0], p[1], axes, cell_m, band_m, ratio))
         return hit
 
     def clearable(self, p1: Position, p2: Position, depth: int = 0) -> bool:
@@ -129,9 +128,9 @@ class MoveRules:
         The recursion over :meth:`joint_actions` (True when both are clear, at the drop minute
         or before it, as their allowed moves then keep them clear) is decided per drone: it is
         True exactly when, for some k up to the moves left, each drone has a path of k allowed
-        moves ending clear (:meth:`clear_paths`) and the two paths never end a move in one cell.
-        For while the keep-outs bind, a joint move is allowed when each drone's move is and the
-        two end apart (the drones are coupled in nothing else); the two fallbacks of
+        moves ending clear and the two paths never end a move in one cell (:func:`_apart`,
+        compiled). For while the keep-outs bind, a joint move is allowed when each drone's move
+        is and the two end apart (the drones are coupled in nothing else); the two fallbacks of
         joint_actions cannot change it: keeping only the joint moves from which both can clear
         (when there are any) leaves ``any`` as it was, and the hover-hover of a pair with no
         allowed joint move stays where it is, so all it can reach is that both are clear now.
@@ -141,47 +140,12 @@ class MoveRules:
         key = ("clearable", p1, p2, depth)
         hit = self._memo.get(key)
         if hit is None:
-            # the paths of a drone in the band, and a search of the other's for one apart
+            # the drone in the band first, the other searched for a path apart from its
             (a, i), (b, j) = ((p2, 1), (p1, 0)) if self.clear(p1) else ((p1, 0), (p2, 1))
-            hit = self._memo[key] = any(
-                self._clear_apart(b, j, path)
-                for k in range(1, self.until_depth - depth + 1)
-                for path in self.clear_paths(a, i, k)
-            )
-        return hit
-
-    def clear_paths(self, p: Position, drone: int, k: int) -> Iterator[tuple[Position, ...]]:
-        """Drone ``drone``'s paths (the cells after each move) of ``k`` moves from ``p`` that the
-        keep-outs bind, by moves these rules allow, that end clear of the band (the moves a
-        keep-out allows are the same at every depth it binds), generated as needed."""
-        if k == 0:
-            if self.clear(p):
-                yield ()
-            return
-        for q in self.steps(p, drone, self.until_depth - k):
-            for rest in self.clear_paths(q, drone, k - 1):
-                yield (q, *rest)
-
-    def _clear_apart(self, p: Position, drone: int, other: tuple[Position, ...]) -> bool:
-        """Whether drone ``drone`` at ``p`` has a path of ``len(other)`` allowed moves that ends
-        clear and never ends a move in the cell the other drone's path ``other`` ends it in."""
-        if not other:
-            return self.clear(p)
-        return any(
-            q != other[0] and self._clear_apart(q, drone, other[1:])
-            for q in self.steps(p, drone, self.until_depth - len(other))
-        )
-
-    def steps(self, p: Position, drone: int, depth: int) -> tuple[Position, ...]:
-        """Where the moves drone ``drone`` at ``p`` may make at ``depth`` take it in the airspace
-        (a held drone's hover too, as :func:`sim.airspace.valid_joint_actions` asks), hover
-        first: a drone clear of the band usually stays so by hovering."""
-        key = ("steps", p, self.held[drone], self.fenced(depth))
-        hit = self._memo.get(key)
-        if hit is None:
-            spec = self.scenario.airspace
-            ends = (move(p, m) for m in sorted(self.moves(p, drone, depth), key=_hover_first))
-            hit = self._memo[key] = tuple(q for q in ends if inside(q, spec))
+            hit = self._memo[key] = bool(_apart(
+                np.array(a, np.int64), self.held[i], np.array(b, np.int64), self.held[j],
+                self.until_depth - depth, *self._geometry(),
+            ))
         return hit
 
     def moves(self, p: Position, drone: int, depth: int) -> set[int]:
@@ -198,24 +162,21 @@ class MoveRules:
 
     def _fenced_moves(self, p: Position) -> set[int]:
         """From a clear cell, the moves whose path stays clear (``path_clearance``); from one in
-        the band, those leaving it (``leaves``), else the moves that stay over the cell."""
-        ends = _ends(p, self.scenario.airspace)
-        ways = self._ways(p)
-        if self.clear(p):
-            return {m for m, q in ends.items() if ways[q[:2]]}
-        out = {m for m, q in ends.items() if q[:2] != p[:2] and ways[q[:2]]}
-        return out or {m for m, q in ends.items() if q[:2] == p[:2]}
+        the band, those leaving it (``leaves``), else the moves that stay over the cell
+        (:func:`_fenced_mask`, which the compiled check also asks)."""
+        mask = _fenced_mask(p[0], p[1], p[2], *self._geometry())
+        return {m for m in range(N_MOVES) if mask >> m & 1}
 
-    def _ways(self, p: Position) -> dict[tuple[int, int], bool]:
-        """For the cells over p and beside it: whether a move from p there passes the test of
-        :meth:`_fenced_moves` (``path_clearance`` or ``leaves``), all five in one compiled call."""
-        key = ("ways", p[:2])
-        hit = self._memo.get(key)
+    def _geometry(self) -> tuple[np.ndarray, float, float, float, int, int, int]:
+        """What the compiled rules take besides the cells: the axes, the fire grid's cell (m),
+        the band (m), fire cells per airspace cell and the airspace's shape."""
+        hit = self._memo.get(("geometry",))
         if hit is None:
             sc = self.scenario
-            cells, centres = _beside(p, sc)
-            ok = _ways(centres, self.axes(), sc.cell_m, self.band_m, self.clear(p))
-            hit = self._memo[key] = dict(zip(cells, ok.tolist(), strict=True))
+            spec = sc.airspace
+            hit = self._memo[("geometry",)] = (self.axes(), float(sc.cell_m), float(self.band_m),
+                                               fire_cells_per_cell(sc), spec.rows, spec.cols,
+                                               spec.levels)
         return hit
 
     def path_clearance(self, p: Position, q: Position) -> float:
@@ -252,38 +213,15 @@ def _valid_joint(p1: Position, p2: Position, spec: AirspaceSpec) -> tuple[int, .
     return tuple(valid_joint_actions(p1, p2, spec))
 
 
-@functools.lru_cache(maxsize=1 << 14)
-def _ends(p: Position, spec: AirspaceSpec) -> dict[int, Position]:
-    """valid_moves and where each takes ``p``, kept as _valid_joint is."""
-    return {m: move(p, m) for m in valid_moves(p, spec)}
-
-
-_BESIDE: dict[tuple[int, int, float, float], tuple[list[tuple[int, int]], np.ndarray]] = {}
-
-
-def _beside(p: Position, sc: Scenario) -> tuple[list[tuple[int, int]], np.ndarray]:
-    """The cells over p and beside it (``_HORIZONTAL``) and their centres on the fire grid,
-    kept (the centres depend on the scenario only through its two cell sizes)."""
-    key = (p[0], p[1], sc.airspace.cell_m, sc.cell_m)
-    hit = _BESIDE.get(key)
-    if hit is None:
-        cells = [(p[0] + dr, p[1] + dc) for dr, dc in _HORIZONTAL]
-        centres = np.array([centre_on_fire_grid((r, c, 0), sc) for r, c in cells])
-        centres.setflags(write=False)
-        hit = _BESIDE[key] = (cells, centres)
-    return hit
-
-
 #: where along a leaving path its distance to the axes is checked (numpy.linspace's points)
 _FRACTIONS = (*(i * (1.0 / _ESCAPE_SAMPLES) for i in range(_ESCAPE_SAMPLES)), 1.0)
 
 
 #: the horizontal steps of the moves: none (hover, ascend, descend), north, south, east, west
-_HORIZONTAL = ((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1))
-
-
-def _hover_first(m: int) -> tuple[bool, int]:
-    return (m != HOVER, m)
+_HORIZONTAL = np.array(((0, 0), (-1, 0), (1, 0), (0, 1), (0, -1)), dtype=np.int64)
+#: each move's index in ``_HORIZONTAL``
+_STEP_OF = np.array([next(i for i, h in enumerate(_HORIZONTAL) if tuple(h) == tuple(d[:2]))
+                     for d in DELTAS], dtype=np.int64)
 
 
 def _leaves(p: Position, q: Position, axes: np.ndarray, sc: Scenario) -> bool:
@@ -318,6 +256,106 @@ def _ways(
 
 
 _FRACTION_ARRAY = np.array(_FRACTIONS)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _centre(r: int, c: int, ratio: float) -> tuple[float, float]:
+    """:func:`sim.airspace.centre_on_fire_grid` of the airspace cell (r, c): its arithmetic."""
+    return (r + 0.5) * ratio - 0.5, (c + 0.5) * ratio - 0.5
+
+
+@numba.njit(cache=True, nogil=True)
+def _is_clear(r: int, c: int, axes: np.ndarray, cell_m: float, band_m: float,
+              ratio: float) -> bool:
+    x, y = _centre(r, c, ratio)
+    return _clearance(x, y, axes, cell_m) >= band_m
+
+
+@numba.njit(cache=True, nogil=True)
+def _fenced_mask(r: int, c: int, lv: int, axes: np.ndarray, cell_m: float, band_m: float,
+                 ratio: float, rows: int, cols: int, levels: int) -> int:
+    """The moves (bit m for move m) a binding keep-out allows a free drone at (r, c, lv)
+    within the airspace: from a clear cell those whose path stays clear, from one in the band
+    those leaving it (:func:`_ways`), else the moves that stay over the cell."""
+    centres = np.empty((_HORIZONTAL.shape[0], 2))
+    for i in range(_HORIZONTAL.shape[0]):
+        centres[i, 0], centres[i, 1] = _centre(r + _HORIZONTAL[i, 0], c + _HORIZONTAL[i, 1],
+                                               ratio)
+    clear = _clearance(centres[0, 0], centres[0, 1], axes, cell_m) >= band_m
+    ways = _ways(centres, axes, cell_m, band_m, clear)
+    allowed, stay = 0, 0
+    for m in range(DELTAS.shape[0]):
+        qr, qc, ql = r + DELTAS[m, 0], c + DELTAS[m, 1], lv + DELTAS[m, 2]
+        if not (0 <= qr < rows and 0 <= qc < cols and 0 <= ql < levels):
+            continue
+        h = _STEP_OF[m]
+        if ways[h] and (clear or h > 0):
+            allowed |= 1 << m
+        elif h == 0:
+            stay |= 1 << m
+    return allowed if clear or allowed else stay
+
+
+@numba.njit(cache=True, nogil=True)
+def _apart(a: np.ndarray, held_a: bool, b: np.ndarray, held_b: bool, moves_left: int,
+           axes: np.ndarray, cell_m: float, band_m: float, ratio: float, rows: int, cols: int,
+           levels: int) -> bool:
+    """Whether, for some k in 1..moves_left, drone a (at cell ``a``) has a path of k allowed
+    moves that ends clear of the band and drone b one that ends clear and never ends a move in
+    the cell a's path ends that move in: one depth-first search over both paths, a's k moves
+    (levels 0..k-1) then b's (levels k..2k-1). A held drone may only hover; the allowed moves
+    of a free one are :func:`_fenced_mask`'s, kept per cell, as is each cell's clearance."""
+    clear = np.full((rows, cols), -1, np.int8)
+    masks = np.full((rows, cols, levels), -1, np.int64)
+    for k in range(1, moves_left + 1):
+        at = np.empty((2, k + 1, 3), np.int64)  # each drone's cells after each move
+        at[0, 0], at[1, 0] = a, b
+        left = np.zeros(2 * k, np.int64)  # the moves still to try at each level
+        level = 0
+        left[0] = _allowed(a, held_a, masks, axes, cell_m, band_m, ratio, rows, cols, levels)
+        while level >= 0:
+            if left[level] == 0:
+                level -= 1
+                continue
+            m = 0
+            while not left[level] >> m & 1:
+                m += 1
+            left[level] &= ~(1 << m)
+            drone, step = (0, level) if level < k else (1, level - k)
+            r = at[drone, step, 0] + DELTAS[m, 0]
+            c = at[drone, step, 1] + DELTAS[m, 1]
+            lv = at[drone, step, 2] + DELTAS[m, 2]
+            if drone == 1 and r == at[0, step + 1, 0] and c == at[0, step + 1, 1] \
+                    and lv == at[0, step + 1, 2]:
+                continue  # b would end this move in a's cell
+            at[drone, step + 1, 0], at[drone, step + 1, 1], at[drone, step + 1, 2] = r, c, lv
+            if step + 1 == k:  # a path's last move: it must end clear
+                if clear[r, c] < 0:
+                    clear[r, c] = _is_clear(r, c, axes, cell_m, band_m, ratio)
+                if not clear[r, c]:
+                    continue
+                if drone == 1:
+                    return True
+                level += 1  # a's path is whole: b's first move from its cell
+                left[level] = _allowed(b, held_b, masks, axes, cell_m, band_m, ratio, rows,
+                                       cols, levels)
+                continue
+            level += 1
+            left[level] = _allowed(at[drone, step + 1], held_b if drone else held_a, masks,
+                                   axes, cell_m, band_m, ratio, rows, cols, levels)
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _allowed(p: np.ndarray, held: bool, masks: np.ndarray, axes: np.ndarray, cell_m: float,
+             band_m: float, ratio: float, rows: int, cols: int, levels: int) -> int:
+    """The moves (bits) a drone at ``p`` may make while the keep-outs bind, kept in ``masks``."""
+    if held:
+        return 1 << HOVER
+    r, c, lv = p[0], p[1], p[2]
+    if masks[r, c, lv] < 0:
+        masks[r, c, lv] = _fenced_mask(r, c, lv, axes, cell_m, band_m, ratio, rows, cols, levels)
+    return masks[r, c, lv]
 
 
 @numba.njit(cache=True, nogil=True)
