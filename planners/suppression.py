@@ -146,16 +146,23 @@ class SuppressionModel:
             self.futures.append(state)
         self._reach = [int(np.abs(np.vstack([s.full, s.partial])).max())
                        for s in scenario.suppression.drops]
-        self.reference = [self._reference(f, rng) for f in self.futures] \
+        totals = [self._reference_total(f, rng) for f in self.futures] \
             if config.reward == "ldm" else []
+        m = config.reference_samples
+        self.reference = [total / m for total in totals]
+        self._summed = [_summed_area(t) for t in totals] if _exact_sums(scenario, m) else None
         self._actions = []
+        self._cells_of: list[np.ndarray] = []  # each action's cell, (n, 2)
+        n_types = len(scenario.suppression.drops)
         for d in range(depth):
             burning = belief.burning if d == 0 else self.futures[d].burning.mean(0) > 0.5
             cells = admitted_cells(burning, scenario, config.asr, rng)
             self._actions.append(action_ids(cells, scenario))
+            self._cells_of.append(np.repeat(cells, n_types, axis=0))
         if admit is not None:  # only the root drop is advised now
             root = self._actions[0]
-            self._actions[0] = root[[admit(decode(int(a), scenario)) for a in root]]
+            kept = np.array([admit(decode(int(a), scenario)) for a in root], dtype=bool)
+            self._actions[0], self._cells_of[0] = root[kept], self._cells_of[0][kept]
         self._q_crops: dict[Bounds, np.ndarray] = {}
         self._drops: dict[int, Drop] = {}
         self._geometry: dict[Drop, _Geometry] = {}
@@ -173,14 +180,16 @@ class SuppressionModel:
             self._cell_cache[key] = cells
         return cells
 
-    def _reference(self, futures: FireState, rng: np.random.Generator) -> np.ndarray:
-        """Expected D after RO minutes unsuppressed from each future, (futures, H, W)."""
+    def _reference_total(self, futures: FireState, rng: np.random.Generator) -> np.ndarray:
+        """D after RO minutes unsuppressed from each future, summed over the
+        ``reference_samples`` runs, (futures, H, W); the reference (its expectation) is this
+        over the number of runs."""
         m = self.config.reference_samples
         runs = FireState(*(np.repeat(a, m, axis=0) for a in
                            (futures.burning, futures.fuel, futures.ignited)))
         out = fire.propagate(runs, self.q, self.alpha, self.config.rollout_depth, rng)
         d = self.scenario.resources * out.burning
-        return d.reshape(-1, m, *self.scenario.shape).mean(axis=1)
+        return d.reshape(-1, m, *self.scenario.shape).sum(axis=1)
 
     def root(self) -> SuppressionState:
         return SuppressionState(-1)
@@ -203,12 +212,37 @@ class SuppressionModel:
     def reference_sums(self, d: int, drop: Drop) -> np.ndarray:
         """LDM: the reference's sum over the window L of ``drop`` as the d-th drop, per
         future (the reward's first term when no other drop reaches the window)."""
-        r0, r1, c0, c1 = _window(drop, self.half_width(drop.kind), self.scenario.shape)
-        sums = self._reference_sums.get((d, r0, r1, c0, c1))
+        r0, r1, c0, c1 = _window(drop.row, drop.col, self.half_width(drop.kind),
+                                 self.scenario.shape)
+        key = (d, int(r0), int(r1), int(c0), int(c1))
+        sums = self._reference_sums.get(key)
         if sums is None:
-            sums = np.array([float(np.sum(ref[r0:r1, c0:c1])) for ref in self.reference[d]])
-            self._reference_sums[(d, r0, r1, c0, c1)] = sums
+            sums = self._reference_sums[key] = self._window_sums(d, *key[1:])
         return sums
+
+    def reference_sums_at(self, d: int) -> np.ndarray:
+        """:meth:`reference_sums` of every action of the d-th drop, (futures, actions)."""
+        cells = self._cells_of[d]
+        n_types = len(self.scenario.suppression.drops)
+        halves = np.array([self.half_width(k) for k in range(n_types)])
+        kinds = self._actions[d] % n_types
+        return self._window_sums(d, *_window(cells[:, 0], cells[:, 1], halves[kinds],
+                                             self.scenario.shape))
+
+    def _window_sums(self, d: int, r0: Any, r1: Any, c0: Any, c1: Any) -> np.ndarray:
+        """The reference of drop d summed over [r0, r1) x [c0, c1) per future, the bounds
+        ints or arrays of n windows ((futures,) or (futures, n)): numpy's sum of the crop, the
+        same float read from a summed-area table where that is exact (:func:`_exact_sums`)."""
+        if self._summed is not None:
+            s = self._summed[d]
+            rect = s[:, r1, c1] - s[:, r0, c1] - s[:, r1, c0] + s[:, r0, c0]
+            return rect / self.config.reference_samples
+        ref = self.reference[d]
+        if np.ndim(r0) == 0:
+            return np.array([float(np.sum(f[r0:r1, c0:c1])) for f in ref])
+        return np.array([[float(np.sum(f[a:b, c:e])) for a, b, c, e in zip(r0, r1, c0, c1,
+                                                                          strict=True)]
+                         for f in ref]).reshape(len(ref), len(r0))
 
     def step(
         self, state: SuppressionState, action: int, rng: np.random.Generator
@@ -257,8 +291,8 @@ class SuppressionModel:
         sc = self.scenario
         ro = self.config.rollout_depth
         half = self.half_width(drop.kind)
-        inner = _window(drop, half, sc.shape)
-        outer = _window(drop, half + ro, sc.shape)
+        inner = _window(drop.row, drop.col, half, sc.shape)
+        outer = _window(drop.row, drop.col, half + ro, sc.shape)
         r0, r1, c0, c1 = inner
         o0, o2 = outer[0], outer[2]
         local = np.s_[..., r0 - o0 : r1 - o0, c0 - o2 : c1 - o2]
@@ -363,9 +397,31 @@ class _Geometry:
     value: np.ndarray  # resources over inner
 
 
-def _window(drop: Drop, half: int, shape: tuple[int, int]) -> Bounds:
-    return (max(0, drop.row - half), min(shape[0], drop.row + half + 1),
-            max(0, drop.col - half), min(shape[1], drop.col + half + 1))
+def _window(row: Any, col: Any, half: Any, shape: tuple[int, int]) -> Bounds:
+    """The window of half-width ``half`` around (row, col) on the grid; ints, or arrays of
+    as many windows."""
+    if np.ndim(row) == 0:
+        return (max(0, row - half), min(shape[0], row + half + 1),
+                max(0, col - half), min(shape[1], col + half + 1))
+    return (np.maximum(row - half, 0), np.minimum(row + half + 1, shape[0]),
+            np.maximum(col - half, 0), np.minimum(col + half + 1, shape[1]))
+
+
+def _exact_sums(scenario: Scenario, samples: int) -> bool:
+    """Whether every sum of the reference over a window is exact in floats, so a
+    summed-area table gives numpy's sum bit for bit: whole-number resources (the totals
+    over the runs are whole) and a power-of-two number of runs (their means are dyadic),
+    far from 2**53."""
+    r = scenario.resources
+    whole = bool(np.array_equal(r, np.round(r))) and float(np.abs(r).sum()) * samples < 2**50
+    return whole and samples & (samples - 1) == 0
+
+
+def _summed_area(total: np.ndarray) -> np.ndarray:
+    """(futures, H + 1, W + 1) int64: s[:, i, j] the sum of ``total[:, :i, :j]``."""
+    s = np.zeros((total.shape[0], total.shape[1] + 1, total.shape[2] + 1), np.int64)
+    s[:, 1:, 1:] = np.rint(total).astype(np.int64).cumsum(axis=1).cumsum(axis=2)
+    return s
 
 
 def _local_cells(

@@ -32,7 +32,6 @@ import numba
 import numpy as np
 
 from planners._uct import add_node, backup, list_edges, select
-from planners.asr import decode
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
 from sim.pcg64 import NEXT_DOUBLE, binomial, integers, inverts, state_address
@@ -100,8 +99,7 @@ class SearchTables:
         ref_sum = np.zeros((depth, cfg.futures, width))
         if cfg.reward == "ldm":
             for d, a in enumerate(lists):
-                for k, action in enumerate(a):
-                    ref_sum[d, :, k] = model.reference_sums(d, decode(int(action), sc))
+                ref_sum[d, :, : len(a)] = model.reference_sums_at(d)
         specs = sc.suppression.drops
         cells = max(1, max(max(len(s.full), len(s.partial)) for s in specs))
         full = np.zeros((n_types, cells, 2), np.int64)

@@ -76,9 +76,29 @@ def test_the_tables_list_the_models_actions_and_reference_sums(grown_fire):
     for d in range(2):
         listed = tables.actions[d, : tables.n_actions[d]]
         assert np.array_equal(listed, model.actions_at(d))
-        k = len(listed) // 2
-        drop = decode(int(listed[k]), world.scenario)
-        assert np.array_equal(tables.ref_sum[d, :, k], model.reference_sums(d, drop))
+        for k, action in enumerate(listed):
+            drop = decode(int(action), world.scenario)
+            assert np.array_equal(tables.ref_sum[d, :, k], model.reference_sums(d, drop))
+
+
+@pytest.mark.parametrize("samples", [4, 3])
+def test_the_reference_sums_are_numpys_sums_of_the_windows_crops(grown_fire, samples):
+    """Read from a summed-area table where that is exact (4 runs: their means are dyadic),
+    summed crop by crop otherwise (3 runs): numpy's sum of each window, bit for bit."""
+    world, state = grown_fire
+    _, ((model, _), _) = _models(world, state, "ldm", reference_samples=samples)
+    assert (model._summed is not None) is (samples == 4)
+    for d in range(2):
+        sums = model.reference_sums_at(d)
+        assert np.count_nonzero(sums % 1.0) > 0  # fractions of runs, not only whole sums
+        for k, action in enumerate(model.actions_at(d)):
+            drop = decode(int(action), world.scenario)
+            half = model.half_width(drop.kind)
+            r0, r1 = max(0, drop.row - half), drop.row + half + 1
+            c0, c1 = max(0, drop.col - half), drop.col + half + 1
+            crops = [float(np.sum(ref[r0:r1, c0:c1])) for ref in model.reference[d]]
+            assert np.array_equal(sums[:, k], crops)
+            assert np.array_equal(model.reference_sums(d, drop), crops)
 
 
 def _with_p_partial(scenario, p_partial):
