@@ -16,10 +16,12 @@
 - ``episode_joint``: one full 120-minute joint episode (Case 1 rapid, seed 2, uncertainty
   surveillance + LDM, 1000 iterations, no time limit) after a warm-up episode: the wall
   time, and every decision's time as timeline.csv records it.
-- ``episode_joint_immediate``: one episode of the paper's Table 4 sweep (joint, Case 1
-  rapid, immediate suppression, run 1: :func:`planners.experiments.episode.run_spec`, 120
-  minutes, 1000 iterations) with the compiled suppression search and, as the reference, with
-  the Python MCTS, one after the other in one process; both must end alike.
+- ``episode_joint_immediate`` and ``episode_joint_ldm``: one episode of the paper's Table 4
+  sweep each (joint, rapid spread, 1000 iterations, the sweep's settings through
+  :func:`planners.experiments.episode.make_controller_for`: Case 1 immediate suppression run
+  1, 120 minutes; Case 3 LDM run 0, 110 minutes, two helicopters) with the compiled
+  suppression search and, as the reference, with the Python MCTS, one after the other in one
+  process; both must end alike.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import numpy as np
 
 from benchmarks._common import Result
 from planners import make_controller, suppression
-from planners.experiments.episode import run_spec
+from planners.experiments.episode import make_controller_for, run_spec
 from planners.experiments.spec import Budget, build_grid
 from planners.mcts import MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionPlanner
@@ -130,33 +132,48 @@ def _immediate_decisions() -> Result:
     return result
 
 
-def _table4_immediate(quick: bool) -> Result:
-    spec = build_grid("joint", runs=2, cases=[1], spreads=["rapid"], methods=["immediate"])[1]
+def _table4(name: str, case: int, method: str, run: int, quick: bool) -> Result:
+    """One episode of the Table 4 sweep (``run_spec``), compiled searches, and as the
+    reference the same episode with the Python MCTS for every suppression search, run next
+    in the same process; the suppression decisions' own time (their ``suppression_time_s``)
+    of each beside the wall times."""
+    spec = build_grid("joint", runs=run + 1, cases=[case], spreads=["rapid"],
+                      methods=[method])[run]
     if quick:
         spec = replace(spec, budget=Budget(minutes=30))
     warm = replace(spec, budget=Budget(minutes=16, iterations=50))
     run_spec(warm)  # compile
-    start = time.perf_counter()
-    compiled = run_spec(spec).row
-    wall = time.perf_counter() - start
+    compiled, wall, supp = _timed(spec)
     with _python_search():
-        start = time.perf_counter()
-        python = run_spec(spec).row
-        reference = time.perf_counter() - start
+        python, reference, python_supp = _timed(spec)
     keys = ("minutes", "status", "resources_destroyed", "burned_cells", "drops")
     same = all(compiled[k] == python[k] for k in keys)
     extra = {
         "episode": spec.episode_id, "seed": spec.seed, "iterations": 1000,
         **{k: compiled[k] for k in keys}, "same_outcome": same,
+        "suppression_time_s": supp, "python_suppression_time_s": python_supp,
     }
     extra["note"] = (
         f"Table 4's {spec.episode_id} ({compiled['minutes']} min, {compiled['drops']} drops, "
-        f"{compiled['status']}); the reference is the same episode with the Python MCTS "
-        f"for every suppression search, run next in the same process: {reference:.1f} s, "
+        f"{compiled['status']}), suppression decisions {supp:.1f} s of it; the reference is "
+        f"the same episode with the Python MCTS for every suppression search, run next in "
+        f"the same process: {reference:.1f} s (suppression {python_supp:.1f} s), "
         f"{'the same' if same else 'a DIFFERENT'} outcome"
     )
-    return Result("episode_joint_immediate", "s", [wall], goal=None, reference=reference,
-                  extra=extra)
+    return Result(name, "s", [wall], goal=None, reference=reference, extra=extra)
+
+
+def _timed(spec: Any) -> tuple[dict[str, Any], float, float]:
+    """(summary, wall time, the suppression decisions' summed time) of one sweep episode."""
+    scenario = load_case(spec.case, spec.spread, overrides=spec.overrides)
+    controller = make_controller_for(spec, scenario)
+    start = time.perf_counter()
+    result = run_episode(scenario, spec.seed, controller, minutes=spec.budget.minutes,
+                         perfect_information=spec.perfect_information)
+    wall = time.perf_counter() - start
+    supp = sum(float(r["suppression_time_s"]) for r in result.timeline
+               if "suppression_time_s" in r)
+    return result.summary, wall, supp
 
 
 def _episode(quick: bool) -> Result:
@@ -205,5 +222,6 @@ def run(quick: bool = False) -> list[Result]:
         _summary("suppression_decision", 0.5, supp, supp_states),
         _immediate_decisions(),
         _episode(quick),
-        _table4_immediate(quick),
+        _table4("episode_joint_immediate", 1, "immediate", 1, quick),
+        _table4("episode_joint_ldm", 3, "ldm", 0, quick),
     ]

@@ -31,6 +31,7 @@ TITLES = {
     "episode_throughput_ldm": "episode throughput, LDM at 1000 iterations",
     "episode_joint": "120-minute joint episode, 1000 iterations",
     "episode_joint_immediate": "Table 4 joint episode, immediate suppression",
+    "episode_joint_ldm": "Table 4 joint episode, LDM, Case 3 rapid",
     "surveillance_decision": "surveillance decision, 1000 iterations, depth 3, cold",
     "suppression_decision": "suppression decision, LDM, 1000 iterations, RO 10, cold",
     "suppression_decision_immediate": "suppression decision, immediate, 1000 iterations, cold",
