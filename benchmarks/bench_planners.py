@@ -39,7 +39,7 @@ import numpy as np
 
 from benchmarks._common import Result
 from planners import make_controller, suppression
-from planners.experiments.episode import make_controller_for, run_spec
+from planners.experiments.episode import play, run_spec
 from planners.experiments.spec import Budget, build_grid
 from planners.mcts import MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionPlanner
@@ -165,11 +165,8 @@ def _table4(name: str, case: int, method: str, run: int, quick: bool) -> Result:
 
 def _timed(spec: Any) -> tuple[dict[str, Any], float, float]:
     """(summary, wall time, the suppression decisions' summed time) of one sweep episode."""
-    scenario = load_case(spec.case, spec.spread, overrides=spec.overrides)
-    controller = make_controller_for(spec, scenario)
     start = time.perf_counter()
-    result = run_episode(scenario, spec.seed, controller, minutes=spec.budget.minutes,
-                         perfect_information=spec.perfect_information)
+    _, result = play(spec)
     wall = time.perf_counter() - start
     supp = sum(float(r["suppression_time_s"]) for r in result.timeline
                if "suppression_time_s" in r)

@@ -31,6 +31,7 @@ __all__ = [
     "PlannersMissing",
     "make_controller_for",
     "planners_available",
+    "play",
     "run_spec",
 ]
 
@@ -99,8 +100,9 @@ def make_controller_for(spec: EpisodeSpec, scenario: Scenario) -> Controller:
     )
 
 
-def run_spec(spec: EpisodeSpec) -> EpisodeOutcome:
-    """Run one episode of a sweep (the function every backend calls)."""
+def play(spec: EpisodeSpec) -> tuple[Scenario, Any]:
+    """The scenario of ``spec`` and its episode as :func:`sim.episode.run_episode` returns it
+    (its summary and every minute's record, decision times included)."""
     scenario = load_case(spec.case, spec.spread, overrides=spec.overrides)
     controller = make_controller_for(spec, scenario)
     result = run_episode(
@@ -110,6 +112,12 @@ def run_spec(spec: EpisodeSpec) -> EpisodeOutcome:
         minutes=spec.budget.minutes,
         perfect_information=spec.perfect_information,
     )
+    return scenario, result
+
+
+def run_spec(spec: EpisodeSpec) -> EpisodeOutcome:
+    """Run one episode of a sweep (the function every backend calls)."""
+    scenario, result = play(spec)
     summary = result.summary
     row: dict[str, Any] = {
         "episode_id": spec.episode_id,
