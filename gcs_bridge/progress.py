@@ -13,12 +13,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from rich.console import Group
+from rich.console import Console, Group
 from rich.live import Live
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-__all__ = ["DroneStatus", "minute_progress"]
+__all__ = ["DroneStatus", "minute_progress", "status"]
 
 
 @dataclass(frozen=True)
@@ -49,11 +49,24 @@ def _table(drones: Sequence[DroneStatus]) -> Table:
     return table
 
 
+def _quiet(disabled: bool) -> bool:
+    return disabled or (not sys.stderr.isatty() and not sys.stdout.isatty())
+
+
+@contextmanager
+def status(text: str, disabled: bool = False) -> Iterator[None]:
+    """A spinner with ``text`` while the block runs (nothing when quiet)."""
+    if _quiet(disabled):
+        yield
+        return
+    with Console().status(text):
+        yield
+
+
 @contextmanager
 def minute_progress(minutes: int, disabled: bool = False) -> Iterator[Advance]:
     """Yields ``advance(record, drones=(), next_drop=None)``, called once per minute."""
-    quiet = disabled or (not sys.stderr.isatty() and not sys.stdout.isatty())
-    if quiet:
+    if _quiet(disabled):
         yield lambda record, drones=(), next_drop=None: None
         return
     progress = Progress(

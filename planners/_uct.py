@@ -18,7 +18,7 @@ import numpy as np
 from sim.pcg64 import integers
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def list_edges(edge_i, edge_f, nodes, counts, node, actions, n_act):
     """Give ``node`` the edges of ``actions[:n_act]`` (unvisited), after the last edge
     (``counts[1]``)."""
@@ -34,7 +34,7 @@ def list_edges(edge_i, edge_f, nodes, counts, node, actions, n_act):
     counts[1] = first + n_act
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def add_node(nodes, counts, depth):
     """A new unvisited node at ``depth`` with no edges listed yet; returns its id."""
     child = counts[0]
@@ -45,7 +45,7 @@ def add_node(nodes, counts, depth):
     return child
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def select(edge_i, edge_f, node_n, first, count, exploration, state):
     """Edges ``first .. first + count - 1``: an unvisited one at random (in edge order), else
     the UCB maximum (first of ties)."""
@@ -69,7 +69,7 @@ def select(edge_i, edge_f, node_n, first, count, exploration, state):
     return edge
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def backup(path, n_path, tail, discount, edge_i, edge_f, nodes):
     """Back the discounted return up the path's edges (``tail``: the roll-out's return)."""
     g = tail

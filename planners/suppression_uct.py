@@ -34,7 +34,7 @@ import numpy as np
 from planners._uct import add_node, backup, list_edges, select
 from planners.mcts import MCTSConfig, SearchInfo
 from sim.fire import _propagate_kernel
-from sim.pcg64 import NEXT_DOUBLE, binomial, integers, inverts, state_address
+from sim.pcg64 import binomial, drawing, integers, inverts, next_double
 from sim.scenario import Scenario
 
 __all__ = ["COMPILED_REWARDS", "CompiledSearch", "SearchTables", "serves"]
@@ -139,8 +139,7 @@ class CompiledSearch:
                  ) -> None:
         self.tables = tables
         self.config = config
-        self._rng = rng  # kept alive: the compiled code holds its state address
-        self.state = state_address(rng)
+        self.rng = rng  # drawn from by the compiled search (sim.pcg64.drawing)
         cap = config.iterations + 1
         widest = int(tables.n_actions[1:].max()) if len(tables.n_actions) > 1 else 0
         n_edges = int(tables.n_actions[0]) + cap * widest
@@ -154,12 +153,13 @@ class CompiledSearch:
 
     def run(self, k: int) -> None:
         t, cfg = self.tables, self.config
-        deepest = _run(
-            k, self.nodes, self.edge_i, self.edge_f, self.counts, t.reward, t.fut_b, t.fut_f,
-            t.fut_i, t.q, t.value, t.actions, t.n_actions, t.ref_sum, t.full, t.n_full,
-            t.partial, t.n_partial, t.half, t.companions, t.ints, t.p_partial, cfg.depth,
-            cfg.discount, cfg.exploration, self.state,
-        )
+        with drawing(self.rng) as draws:
+            deepest = _run(
+                k, self.nodes, self.edge_i, self.edge_f, self.counts, t.reward, t.fut_b,
+                t.fut_f, t.fut_i, t.q, t.value, t.actions, t.n_actions, t.ref_sum, t.full,
+                t.n_full, t.partial, t.n_partial, t.half, t.companions, t.ints, t.p_partial,
+                cfg.depth, cfg.discount, cfg.exploration, draws,
+            )
         self.iterations += k
         self.deepest = max(self.deepest, int(deepest))
 
@@ -189,7 +189,7 @@ def _cells_in(off, n, row, col, r0, r1, c0, c1, out):
     return k
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _stamp(drops, n_drops, full, n_full, partial, n_partial, r0, r1, c0, c1, burning, fuel,
            p_partial, gamma_full, gamma_partial, buf, state):
     """SuppressionModel._crop's stamps: each drop's cells put out (a partial cell when its
@@ -202,7 +202,7 @@ def _stamp(drops, n_drops, full, n_full, partial, n_partial, r0, r1, c0, c1, bur
             fuel[buf[i, 0], buf[i, 1]] -= gamma_full
         npart = _cells_in(partial[kind], n_partial[kind], row, col, r0, r1, c0, c1, buf)
         for i in range(npart):
-            if NEXT_DOUBLE(state) >= p_partial:
+            if next_double(state) >= p_partial:
                 burning[buf[i, 0], buf[i, 1]] = False
             fuel[buf[i, 0], buf[i, 1]] -= gamma_partial
     for i in range(burning.shape[0]):
@@ -251,7 +251,7 @@ def _value_sum(value, burning, m, r0, r1, c0, c1, o0, o2):
     return total
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_full, partial,
              n_partial, p_partial, gamma_full, gamma_partial, buf, state):
     """The immediate reward (SuppressionModel._put_out) of ``drops[me]`` over L [r0, r1) x
@@ -272,7 +272,7 @@ def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_f
     return float(n_out + binomial(state, n_burning, 1.0 - p_partial))
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, ref_sum, full,
             n_full, partial, n_partial, half, ints, p_partial, buf, state):
     """SuppressionModel.reward of the drop ``drops[n_comp + d]`` at step d in future j.
@@ -335,7 +335,7 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
     return ref_sum[d, j, k] - suppressed
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, value, actions,
          n_actions, ref_sum, full, n_full, partial, n_partial, half, companions, ints,
          p_partial, depth, discount, exploration, state):

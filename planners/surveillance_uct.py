@@ -35,7 +35,7 @@ import numpy as np
 from planners._uct import add_node, backup, list_edges, select
 from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
-from sim.pcg64 import integers, state_address
+from sim.pcg64 import drawing, integers
 
 __all__ = ["CompiledSearch", "RuleTable", "SearchTables", "expected_capture"]
 
@@ -225,8 +225,7 @@ class CompiledSearch:
         self.config = config
         self.weights = weights
         self.separation = separation
-        self._rng = rng  # kept alive: the compiled code holds its state address
-        self.state = state_address(rng)
+        self.rng = rng  # drawn from by the compiled search (sim.pcg64.drawing)
         cap = config.iterations + 1
         self.nodes = np.zeros((7, cap), dtype=np.int64)  # n, depth, first, count, c1, c2, action
         self.nodes[3] = -1
@@ -242,12 +241,13 @@ class CompiledSearch:
 
     def run(self, k: int) -> None:
         t, cfg, ru = self.tables, self.config, self.rules
-        deepest = _run(
-            k, self.nodes, self.edge_i, self.edge_f, self.counts, self.values, t.dest, t.coords,
-            t.pic_start, t.pic_count, t.windows, t.approach, self.near, self.aoa_depth,
-            *self.weights, *self.separation, cfg.depth, cfg.discount, cfg.exploration,
-            self.state, ru.bound, ru.keys, ru.masks, ru.held,
-        )
+        with drawing(self.rng) as draws:
+            deepest = _run(
+                k, self.nodes, self.edge_i, self.edge_f, self.counts, self.values, t.dest,
+                t.coords, t.pic_start, t.pic_count, t.windows, t.approach, self.near,
+                self.aoa_depth, *self.weights, *self.separation, cfg.depth, cfg.discount,
+                cfg.exploration, draws, ru.bound, ru.keys, ru.masks, ru.held,
+            )
         self.iterations += k
         self.deepest = max(self.deepest, int(deepest))
 
@@ -432,7 +432,7 @@ def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count,
     return q1, q2, tau1 * observed - p, n_seen
 
 
-@numba.njit(cache=False, nogil=True)
+@numba.njit(cache=True, nogil=True)
 def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_count, windows,
          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, depth, discount,
          exploration, state, bound, keys, masks, held):

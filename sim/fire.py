@@ -27,7 +27,7 @@ import numba
 import numpy as np
 
 from sim._allocator import keep_freed_memory
-from sim.pcg64 import NEXT_DOUBLE, state_address
+from sim.pcg64 import drawing, next_double
 
 __all__ = ["FireState", "Suppression", "propagate", "step"]
 
@@ -346,14 +346,15 @@ def propagate(
     planners to roll out many small windows without a Python call per minute.
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
-    address = state_address(rng)
-    out_b, out_f, out_i = _propagate_kernel(
-        burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps, address
-    )
+    with drawing(rng) as draws:
+        out_b, out_f, out_i = _propagate_kernel(
+            burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps,
+            draws,
+        )
     return _unbatched(single, out_b, out_f, out_i)
 
 
-@numba.njit(cache=False, nogil=True)  # numba cannot cache code that holds a ctypes pointer
+@numba.njit(cache=True, nogil=True)
 def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
     nmaps, rows, cols = burning.shape
     cells = np.empty((rows * cols, 3), np.int32)
@@ -368,7 +369,7 @@ def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, 
             n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, out_b, out_f, m,
                              cells, probs, 0, rmin, rmax, cmin, cmax)
             for c in range(n):
-                u[c] = NEXT_DOUBLE(rng_state)
+                u[c] = next_double(rng_state)
             _apply(n, cells, probs, u, out_b, out_i)
         if first:
             _remove_fuel(out_f, beta)

@@ -35,6 +35,9 @@ SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
 #: floor of 1 s of wall time, and the vehicles still fly in 0.1 s simulated steps, about
 #: 11 % of a core while they move (docs/loopback.md, "Time")
 DEFAULT_SPEEDUP = 200.0
+#: planner iterations of the warm-up before the vehicles fly: enough for every kernel's
+#: selection, expansion, roll-out and backup to run once
+WARM_UP_ITERATIONS = 4
 
 
 def register(sub: argparse._SubParsersAction, name: str, help_text: str) -> None:
@@ -194,7 +197,15 @@ def _speedup(args: argparse.Namespace) -> float:
     return 1.0 if (args.vehicle or args.realtime) else DEFAULT_SPEEDUP
 
 
-def _options(args: argparse.Namespace):
+def _warm_up(args: argparse.Namespace, scenario: Any):
+    """The run's controller with a budget of :data:`WARM_UP_ITERATIONS`, for the loop's
+    warm-up (:func:`gcs_bridge.loop.runner.warm_up`)."""
+    small = argparse.Namespace(**{**vars(args), "iterations": WARM_UP_ITERATIONS,
+                                  "time_limit": None})  # fmt: skip
+    return lambda: _controller(small, scenario)
+
+
+def _options(args: argparse.Namespace, scenario: Any):
     from gcs_bridge.loop import LoopConfig, LoopOptions, PublisherOptions
 
     return LoopOptions(
@@ -211,6 +222,7 @@ def _options(args: argparse.Namespace):
             config=args.zenoh_config,
         ),
         progress=not args.no_progress,
+        warm_up=_warm_up(args, scenario),
     )
 
 
@@ -243,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
                 controller,
                 out=out,
                 settings=_settings(args, scenario, minutes),
-                options=_options(args),
+                options=_options(args, scenario),
                 minutes=minutes,
                 perfect_information=args.perfect_information,
                 interrupt=stop.check,

@@ -23,7 +23,7 @@ from gcs_bridge.loop.publisher import NullPublisher, Publisher, PublisherOptions
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleLinks
 from gcs_bridge.output import RunWriter
-from gcs_bridge.progress import DroneStatus, minute_progress
+from gcs_bridge.progress import DroneStatus, minute_progress, status
 from sim.episode import (
     Controller,
     Decision,
@@ -35,7 +35,15 @@ from sim.episode import (
 )
 from sim.scenario import Scenario
 
-__all__ = ["KeepAlive", "LoopOptions", "Stopped", "cell_tracks", "run_loop", "start_fleet"]
+__all__ = [
+    "KeepAlive",
+    "LoopOptions",
+    "Stopped",
+    "cell_tracks",
+    "run_loop",
+    "start_fleet",
+    "warm_up",
+]
 
 MinuteHook = Callable[[MinuteRecord, "MavlinkFleet | None"], None]
 
@@ -48,13 +56,29 @@ class Stopped(Exception):
 class LoopOptions:
     """``mavlink``: fly vehicles (else in-process); ``vehicles``: connection strings of
     running vehicles, one per drone (empty: spawn them); ``config``: how to fly them;
-    ``publisher``: Zenoh settings; ``progress``: show the display."""
+    ``publisher``: Zenoh settings; ``progress``: show the display; ``warm_up``: makes a
+    throwaway controller like the run's (small budgets) for :func:`warm_up`."""
 
     mavlink: bool = True
     vehicles: tuple[str, ...] = ()
     config: LoopConfig = field(default_factory=LoopConfig)
     publisher: PublisherOptions = field(default_factory=lambda: PublisherOptions(False))
     progress: bool = True
+    warm_up: Callable[[], Controller] | None = None
+
+
+def warm_up(scenario: Scenario, controller: Controller, perfect_information: bool) -> None:
+    """Play the scenario in-process up to the minute after its first drop with a throwaway
+    ``controller``, so that every compiled kernel the run needs (the fire, both planners, the
+    keep-out rules) is compiled, or loaded from numba's cache, before the vehicles fly: the
+    ground station pumps the links while a planner thinks, but a kernel compiling in either
+    thread holds up the other (numba's compiler lock), and the first run after an install
+    would compile for half a minute with the drones in the air (their heartbeat failsafe
+    brings them home after ``FS_GCS_TIMEOUT``)."""
+    first = scenario.timeline.next_drop_min(0)
+    horizon = scenario.timeline.minutes
+    minutes = horizon if first is None else min(first + 2, horizon)
+    run_episode(scenario, 0, controller, minutes=minutes, perfect_information=perfect_information)
 
 
 class KeepAlive:
@@ -69,16 +93,27 @@ class KeepAlive:
 
 
 def start_fleet(
-    scenario: Scenario, out: Path, options: LoopOptions, interrupt: Callable[[], None]
+    scenario: Scenario,
+    out: Path,
+    options: LoopOptions,
+    interrupt: Callable[[], None],
+    perfect_information: bool = False,
 ) -> MavlinkFleet:
-    """Open the vehicles' links (spawning the vehicles unless given), take off, fly to the
-    start cells. :class:`~gcs_bridge.loop.vehicles.VehicleError` if one cannot take part."""
+    """Open the vehicles' links (spawning the vehicles unless given), :func:`warm_up` (while
+    spawned vehicles start), take off, fly to the start cells.
+    :class:`~gcs_bridge.loop.vehicles.VehicleError` if one cannot take part."""
     where = AirspaceMap(scenario)
     if options.vehicles:
+        _warm(scenario, options, perfect_information)
         vehicles = VehicleLinks.connect(list(options.vehicles), out)
     else:
         homes = [where.home_below(c) for c in scenario.airspace.drone_start]
         vehicles = VehicleLinks.spawn(homes, options.config.speedup, out)
+        try:
+            _warm(scenario, options, perfect_information)
+        except BaseException:
+            vehicles.close()
+            raise
     fleet = MavlinkFleet(scenario, vehicles, options.config, where, interrupt)
     try:
         fleet.start()
@@ -86,6 +121,12 @@ def start_fleet(
         fleet.close(land=False)
         raise
     return fleet
+
+
+def _warm(scenario: Scenario, options: LoopOptions, perfect_information: bool) -> None:
+    if options.warm_up is not None:
+        with status("preparing the planners", disabled=not options.progress):
+            warm_up(scenario, options.warm_up(), perfect_information)
 
 
 @dataclass
@@ -208,7 +249,11 @@ def run_loop(
     where = AirspaceMap(scenario)
     publisher = open_publisher(options.publisher, scenario)  # a bad Zenoh setting fails first
     try:
-        fleet = start_fleet(scenario, out, options, interrupt) if options.mavlink else None
+        fleet = (
+            start_fleet(scenario, out, options, interrupt, perfect_information)
+            if options.mavlink
+            else None
+        )
     except BaseException:
         publisher.close("failed")
         raise

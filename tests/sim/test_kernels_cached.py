@@ -1,0 +1,53 @@
+"""Every compiled kernel is cached on disk by numba, so a run loads them in a fraction of a
+second instead of compiling for half a minute (kernels that drew through a ctypes pointer
+could not be cached: sim.pcg64 now draws in numba itself)."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+import numba
+import pytest
+from numba.core.caching import NullCache
+from numba.core.registry import CPUDispatcher
+
+
+def _kernels(package: str) -> list[tuple[str, CPUDispatcher]]:
+    found = []
+    root = importlib.import_module(package)
+    for info in pkgutil.walk_packages(root.__path__, package + "."):
+        module = importlib.import_module(info.name)
+        for name, value in vars(module).items():
+            if isinstance(value, CPUDispatcher) and value.py_func.__module__ == info.name:
+                found.append((f"{info.name}.{name}", value))
+    return found
+
+
+@pytest.mark.parametrize("package", ["sim", "planners"])
+def test_every_kernel_is_cached_on_disk(package):
+    kernels = _kernels(package)
+    assert len(kernels) > 5
+    uncached = [name for name, k in kernels if isinstance(k._cache, NullCache)]
+    assert uncached == []
+
+
+def test_a_kernel_drawing_from_pcg64_is_saved_to_and_loaded_from_the_cache(tmp_path, monkeypatch):
+    import numpy as np
+
+    from sim.pcg64 import drawing, next_double
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+
+    def draw(state):
+        return next_double(state)
+
+    for attempt in ("compiled and saved", "loaded"):
+        kernel = numba.njit(cache=True)(draw)
+        with drawing(np.random.default_rng(0)) as state:
+            kernel(state)
+        stats = kernel.stats
+        if attempt == "loaded":
+            assert sum(stats.cache_hits.values()) == 1, attempt
+        else:
+            assert sum(stats.cache_misses.values()) == 1, attempt
