@@ -100,7 +100,7 @@ def run(tmp_path_factory):
         try:
             done["result"] = run_loop(
                 scenario, args.seed, _controller(args, scenario), out=out,
-                settings=_settings(args, scenario, MINUTES), options=_options(args),
+                settings=_settings(args, scenario, MINUTES), options=_options(args, scenario),
                 minutes=MINUTES, hooks=hooks,
             )  # fmt: skip
         except BaseException as exc:  # reported by the fixture, not lost in the thread
