@@ -47,41 +47,51 @@ class State:
     vel: Vec
 
 
-def _approach(offset: Vec, v_max: float, accel: float, dt: float) -> Vec:
-    dist = norm(offset)
+def _approach(dx: float, dy: float, dist: float, v_max: float, accel: float, dt: float
+              ) -> tuple[float, float]:
+    """The velocity towards an offset (dx, dy) of length ``dist``: at most ``v_max``, slow
+    enough to brake at ``accel`` before it, and not past it in ``dt``."""
     if dist < 1e-9:
-        return np.zeros_like(offset)
+        return 0.0, 0.0
     speed = min(v_max, math.sqrt(2.0 * accel * dist), dist / dt)
-    return offset * (speed / dist)
+    return dx * (speed / dist), dy * (speed / dist)
 
 
-def _limit_change(v: Vec, v_des: Vec, max_change: float) -> Vec:
-    dv = v_des - v
-    n = norm(dv)
-    return v_des if n <= max_change else v + dv * (max_change / n)
+def _limit_change(vx: float, vy: float, wx: float, wy: float, n: float, max_change: float
+                  ) -> tuple[float, float]:
+    """From (vx, vy) towards (wx, wy), ``n`` apart, by at most ``max_change``."""
+    if n <= max_change:
+        return wx, wy
+    return vx + (wx - vx) * (max_change / n), vy + (wy - vy) * (max_change / n)
 
 
 def step(state: State, target: Vec, limits: Limits, dt: float) -> State:
-    """The state ``dt`` seconds later, chasing ``target``; never below ground (up >= 0)."""
-    pos, vel = state.pos, state.vel
-    offset = target - pos
-    if pos[2] < limits.takeoff_m and target[2] > pos[2] and norm(vel[:2]) < 0.1:
-        offset = np.array([0.0, 0.0, offset[2]])
-    v_max_z = limits.climb if offset[2] > 0 else limits.descent
-    v_des_h = _approach(offset[:2], limits.speed, limits.accel, dt)
-    v_des_z = _approach(offset[2:], v_max_z, limits.accel, dt)
-    v_h = _limit_change(vel[:2], v_des_h, limits.accel * dt)
-    v_z = _limit_change(vel[2:], v_des_z, limits.accel * dt)
-    new_vel = np.concatenate([v_h, v_z])
-    move = new_vel * dt
+    """The state ``dt`` seconds later, chasing ``target``; never below ground (up >= 0).
+
+    Horizontal and vertical motion are each limited as vectors (the vertical one of one
+    component); computed on floats, not arrays: a vehicle takes 20 such steps a simulated
+    second while it flies."""
+    px, py, pz = state.pos.tolist()
+    vx, vy, vz = state.vel.tolist()
+    tx, ty, tz = target.tolist()
+    ox, oy, oz = tx - px, ty - py, tz - pz
+    if pz < limits.takeoff_m and tz > pz and math.sqrt(vx * vx + vy * vy) < 0.1:
+        ox, oy = 0.0, 0.0  # on the ground: straight up first
+    v_max_z = limits.climb if oz > 0 else limits.descent
+    dist_h = math.sqrt(ox * ox + oy * oy)
+    wx, wy = _approach(ox, oy, dist_h, limits.speed, limits.accel, dt)
+    wz, _ = _approach(oz, 0.0, abs(oz), v_max_z, limits.accel, dt)
+    change = limits.accel * dt
+    ex, ey = wx - vx, wy - vy
+    vx, vy = _limit_change(vx, vy, wx, wy, math.sqrt(ex * ex + ey * ey), change)
+    vz, _ = _limit_change(vz, 0.0, wz, 0.0, abs(wz - vz), change)
+    mx, my, mz = vx * dt, vy * dt, vz * dt
     # never overshoot the target along either axis group
-    for sl in (slice(0, 2), slice(2, 3)):
-        want = norm(offset[sl])
-        got = norm(move[sl])
-        if got > want:
-            move[sl] = offset[sl]
-    new_pos = pos + move
-    if new_pos[2] < 0.0:
-        new_pos[2] = 0.0
-        new_vel[2] = 0.0
-    return State(new_pos, new_vel)
+    if math.sqrt(mx * mx + my * my) > dist_h:
+        mx, my = ox, oy
+    if abs(mz) > abs(oz):
+        mz = oz
+    nz = pz + mz
+    if nz < 0.0:
+        nz, vz = 0.0, 0.0
+    return State(np.array([px + mx, py + my, nz]), np.array([vx, vy, vz]))
