@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from typing import Any
 
 import numba
 import pytest
@@ -42,12 +43,11 @@ def test_a_kernel_drawing_from_pcg64_is_saved_to_and_loaded_from_the_cache(tmp_p
     def draw(state):
         return next_double(state)
 
-    for attempt in ("compiled and saved", "loaded"):
-        kernel = numba.njit(cache=True)(draw)
+    def first_call() -> Any:
+        kernel = numba.njit(cache=True)(draw)  # a new dispatcher: nothing compiled in memory
         with drawing(np.random.default_rng(0)) as state:
             kernel(state)
-        stats = kernel.stats
-        if attempt == "loaded":
-            assert sum(stats.cache_hits.values()) == 1, attempt
-        else:
-            assert sum(stats.cache_misses.values()) == 1, attempt
+        return kernel.stats
+
+    assert sum(first_call().cache_misses.values()) == 1  # compiled and saved
+    assert sum(first_call().cache_hits.values()) == 1  # loaded
