@@ -64,6 +64,7 @@ from planners.surveillance_uct import (
     SearchResult,
     SearchTables,
     expected_capture,
+    summed_area,
 )
 from sim.airspace import (
     MOVES,
@@ -191,6 +192,7 @@ class SurveillanceModel:
         self.scenario = scenario
         self.config = config
         self.values = values
+        self.sat, self.unit = summed_area(values)  # what expected_capture reads
         self.aoas = tuple(aoas)
         self.aoa_depth = aoa_depth  # the depth at which the axes are flown; None: every depth
         self.rules = rules  # hard keep-outs and held drones; None: only the airspace's bounds
@@ -233,12 +235,12 @@ class SurveillanceModel:
         if self.held != (False, False):
             first = _NONE if self.held[0] else first
             second = _NONE if self.held[1] else second
-        value = self.values[state.depth]
+        sat = self.sat[state.depth]
         # the second drone is paid only for what the first does not capture: exact, and
         # each window sum stays on one drone's footprint
         seen = np.concatenate([state.seen, first])
-        observed = expected_capture(value, first, state.seen)
-        observed += expected_capture(value, second, seen)
+        observed = expected_capture(sat, self.unit, first, state.seen)
+        observed += expected_capture(sat, self.unit, second, seen)
         flown = self.aoa_depth is None or self.aoa_depth == state.depth + 1
         reward = self.config.tau1 * observed - self.penalties(q1, q2, flown)
         nxt = SurveillanceState(state.depth + 1, (q1, q2), np.concatenate([seen, second]))
@@ -320,7 +322,8 @@ class SurveillancePlanner:
         reached = tables.reach(drones, cfg.depth)
         spec = self.scenario.airspace
         search = CompiledSearch(
-            tables, problem.values, tables.near_axes(problem.aoas, reached), problem.aoa_depth, cfg,
+            tables, problem.sat, problem.unit, tables.near_axes(problem.aoas, reached),
+            problem.aoa_depth, cfg,
             (self.config.tau1, self.config.tau2, self.config.tau3),
             (spec.cell_m, spec.separation_m), drones, self.rng,
             RuleTable.build(problem, tables, drones, cfg.depth),

@@ -37,7 +37,7 @@ from planners.mcts import MCTSConfig
 from sim.airspace import N_JOINT, N_MOVES, Position, inside, move
 from sim.pcg64 import drawing, integers
 
-__all__ = ["CompiledSearch", "RuleTable", "SearchTables", "expected_capture"]
+__all__ = ["CompiledSearch", "RuleTable", "SearchTables", "expected_capture", "summed_area"]
 
 _NEAR_KEPT = 16  # sets of axes whose per-cell verdicts are kept
 
@@ -207,7 +207,8 @@ class CompiledSearch:
     def __init__(
         self,
         tables: SearchTables,
-        values: np.ndarray,
+        sat: np.ndarray,  # (depth, H + 1, W + 1) and its unit: the value maps' summed_area
+        unit: float,
         near: np.ndarray,
         aoa_depth: int | None,
         config: MCTSConfig,
@@ -219,7 +220,7 @@ class CompiledSearch:
     ) -> None:
         self.tables = tables
         self.rules = RuleTable.none(config.depth) if rules is None else rules
-        self.values = np.ascontiguousarray(values, dtype=np.float64)
+        self.sat, self.unit = np.ascontiguousarray(sat, dtype=np.int64), float(unit)
         self.near = near
         self.aoa_depth = -1 if aoa_depth is None else aoa_depth
         self.config = config
@@ -243,7 +244,7 @@ class CompiledSearch:
         t, cfg, ru = self.tables, self.config, self.rules
         with drawing(self.rng) as draws:
             deepest = _run(
-                k, self.nodes, self.edge_i, self.edge_f, self.counts, self.values, t.dest,
+                k, self.nodes, self.edge_i, self.edge_f, self.counts, self.sat, self.unit, t.dest,
                 t.coords, t.pic_start, t.pic_count, t.windows, t.approach, self.near,
                 self.aoa_depth, *self.weights, *self.separation, cfg.depth, cfg.discount,
                 cfg.exploration, draws, ru.bound, ru.keys, ru.masks, ru.held,
@@ -260,16 +261,39 @@ class CompiledSearch:
         )
 
 
+#: the largest sum of a value map's magnitudes, in fixed-point units, that int64 holds
+_FIXED_RANGE = 2.0**62
+
+
+def summed_area(values: np.ndarray) -> tuple[np.ndarray, float]:
+    """The value maps ``(..., H, W)`` as a summed-area table of fixed-point integers, and
+    the unit of one integer step (a power of two).
+
+    ``sat[..., i, j]`` is the sum of the rounded values over rows < i and columns < j, so a
+    rectangle's sum is four look-ups, exact in integers: the same however a sum is cut into
+    rectangles, exactly 0 where the values are 0, equal for equal contents. The unit is
+    the finest power of two at which the whole map's magnitudes fit ``int64``: each value
+    moves by at most half a unit (2**-49 for a 100 x 100 map of values in [0, 1])."""
+    total = float(np.abs(values).sum(axis=(-2, -1)).max(initial=0.0))
+    unit = 2.0 ** math.ceil(math.log2(max(total, 1.0) / _FIXED_RANGE))
+    fixed = np.rint(values / unit).astype(np.int64)
+    sat = np.zeros((*values.shape[:-2], values.shape[-2] + 1, values.shape[-1] + 1), np.int64)
+    np.cumsum(np.cumsum(fixed, axis=-1), axis=-2, out=sat[..., 1:, 1:])
+    return sat, unit
+
+
 @numba.njit(cache=True, nogil=True)
-def expected_capture(value, now, seen):
-    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows.
+def expected_capture(sat, unit, now, seen):
+    """Sum of value(x) P(captured now and never before) over the union of ``now``'s windows;
+    ``sat`` and ``unit`` are the value map's :func:`summed_area`.
 
     Per cell, P = (1 - prod over now's windows of (1 - f)) * prod over seen's of (1 - f),
-    the products taken in window order and the sum in row-major order over now's bounding
-    box. The windows' edges cut the box into bands of rows and, within a band, segments of
-    columns over which both products are constant, so each product is formed once per
-    segment (the same factors in the same order: the same float as forming it per cell);
-    cells no window of ``now`` covers add exactly 0 and are skipped.
+    the products taken in window order. The windows' edges cut now's bounding box into
+    bands of rows and, within a band, segments of columns over which both products are
+    constant, so each product is formed once per segment and multiplies the segment's value
+    sum (four look-ups); segments no window of ``now`` covers add exactly 0 and are skipped.
+    Against the sum cell by cell this differs only by the values' rounding to the unit
+    (tests/planners/test_surveillance_uct.py), and is exactly 0 where that one is.
     """
     if now.shape[0] == 0:
         return 0.0
@@ -329,14 +353,13 @@ def expected_capture(value, now, seen):
                         fresh *= 1.0 - seen[k, 4]
             seg_hit[seg] = 1.0 - miss  # 0: not captured now, the segment adds exactly 0
             seg_fresh[seg] = fresh
-        for i in range(ra, rb):
-            for seg in range(n_cuts - 1):
-                hit = seg_hit[seg]
-                if hit == 0.0:
-                    continue
-                fresh = seg_fresh[seg]
-                for j in range(cuts[seg], cuts[seg + 1]):
-                    total += value[i, j] * hit * fresh
+        for seg in range(n_cuts - 1):
+            hit = seg_hit[seg]
+            if hit == 0.0:
+                continue
+            a, b = cuts[seg], cuts[seg + 1]
+            part = (sat[rb, b] - sat[ra, b]) - (sat[rb, a] - sat[ra, a])
+            total += (part * unit) * hit * seg_fresh[seg]
     return total
 
 
@@ -409,16 +432,16 @@ def _append(seen, n_seen, windows, start, count):
 
 
 @numba.njit(cache=True, nogil=True)
-def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count, windows,
+def _step(sat, unit, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count, windows,
           approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, held):
     """SurveillanceModel.step from depth d: (q1, q2, reward, n_seen), pictures appended."""
     m1, m2 = a // 7, a % 7
     q1, q2 = dest[c1, m1], dest[c2, m2]
     s1, n1 = _pictures(pic_start, pic_count, held[0], c1, m1)
     s2, n2 = _pictures(pic_start, pic_count, held[1], c2, m2)
-    observed = expected_capture(value, windows[s1:s1 + n1], seen[:n_seen])
+    observed = expected_capture(sat, unit, windows[s1:s1 + n1], seen[:n_seen])
     n_seen = _append(seen, n_seen, windows, s1, n1)
-    observed += expected_capture(value, windows[s2:s2 + n2], seen[:n_seen])
+    observed += expected_capture(sat, unit, windows[s2:s2 + n2], seen[:n_seen])
     n_seen = _append(seen, n_seen, windows, s2, n2)
     flown = aoa_depth < 0 or aoa_depth == d + 1
     dr = coords[q1, 0] - coords[q2, 0]
@@ -433,11 +456,11 @@ def _step(value, d, c1, c2, a, seen, n_seen, dest, coords, pic_start, pic_count,
 
 
 @numba.njit(cache=True, nogil=True)
-def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_count, windows,
+def _run(k, nodes, edge_i, edge_f, counts, sat, unit, dest, coords, pic_start, pic_count, windows,
          approach, near, aoa_depth, tau1, tau2, tau3, cell_m, sep_m, depth, discount,
          exploration, state, bound, keys, masks, held):
     """k iterations of MCTS._simulate on the closed-loop tree; returns the deepest node depth."""
-    n_values = values.shape[0]
+    n_values = sat.shape[0]
     seen = np.empty((2 * depth * max(1, pic_count.max()), 5))  # the path's pictures
     path = np.empty(depth + 1, dtype=np.int64)
     buf = np.empty(N_JOINT, dtype=np.int64)
@@ -463,7 +486,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
             child = edge_i[2, edge]
             if child < 0:  # expand, then roll out to the horizon
                 q1, q2, reward, n_seen = _step(
-                    values[level], level, c1, c2, a, seen, n_seen, dest, coords, pic_start,
+                    sat[level], unit, level, c1, c2, a, seen, n_seen, dest, coords, pic_start,
                     pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3, cell_m,
                     sep_m, held)
                 edge_f[1, edge] = reward
@@ -480,7 +503,7 @@ def _run(k, nodes, edge_i, edge_f, counts, values, dest, coords, pic_start, pic_
                         break
                     ra = buf[integers(state, n_act)]
                     r1, r2, reward, n_seen = _step(
-                        values[d], d, r1, r2, ra, seen, n_seen, dest, coords, pic_start,
+                        sat[d], unit, d, r1, r2, ra, seen, n_seen, dest, coords, pic_start,
                         pic_count, windows, approach, near, aoa_depth, tau1, tau2, tau3,
                         cell_m, sep_m, held)
                     tail += weight * reward

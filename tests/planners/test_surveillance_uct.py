@@ -18,6 +18,7 @@ from planners.surveillance_uct import (
     _joint_actions,
     _listed,
     expected_capture,
+    summed_area,
 )
 from sim.airspace import distance_to_aoa_m, valid_joint_actions
 from sim.scenario import load_case
@@ -48,9 +49,10 @@ def _both(drones, values, aoas=(), aoa_depth=None, iterations=300, seed=7, rules
     _, info = MCTS(model, cfg, ref_rng).search(model.root(drones))
     reached = TABLES.reach(drones, depth)
     rng = np.random.default_rng(seed)
-    search = CompiledSearch(TABLES, values, TABLES.near_axes(model.aoas, reached), aoa_depth, cfg,
-                            (CFG.tau1, CFG.tau2, CFG.tau3), (SPEC.cell_m, SPEC.separation_m),
-                            drones, rng, RuleTable.build(model, TABLES, drones, depth))
+    search = CompiledSearch(TABLES, model.sat, model.unit, TABLES.near_axes(model.aoas, reached),
+                            aoa_depth, cfg, (CFG.tau1, CFG.tau2, CFG.tau3),
+                            (SPEC.cell_m, SPEC.separation_m), drones, rng,
+                            RuleTable.build(model, TABLES, drones, depth))
     search.run(iterations // 3)
     search.run(iterations - iterations // 3)  # in two chunks, as under a time limit
     return info, search.result(), ref_rng, rng
@@ -188,12 +190,44 @@ windows = st.lists(
 
 @settings(max_examples=300, deadline=None)
 @given(windows, windows, st.integers(0, 2**31))
-def test_expected_capture_is_bit_for_bit_the_dense_sum(now, seen, seed):
+def test_expected_capture_is_the_dense_sum_but_for_rounding_and_zero_where_it_is(now, seen, seed):
     value = np.random.default_rng(seed).random((60, 60))
     value[value < 0.2] = 0.0
+    value[:, 30:] = 0.0  # whole footprints of nothing
     a = np.array(now, dtype=np.float64).reshape(-1, 5)
     b = np.array(seen, dtype=np.float64).reshape(-1, 5)
-    assert expected_capture(value, a, b) == _capture_oracle(value, a, b)
+    dense = _capture_oracle(value, a, b)
+    sat, unit = summed_area(value)
+    got = expected_capture(sat, unit, a, b)
+    assert got == pytest.approx(dense, rel=1e-12, abs=1e-12)
+    assert (got == 0.0) == (dense == 0.0)
+    assert got >= 0.0
+
+
+def test_equal_contents_capture_the_same_wherever_they_lie():
+    rng = np.random.default_rng(3)
+    tile = rng.random((9, 7))
+    value = np.zeros((40, 40))
+    value[2:11, 3:10] = tile
+    value[25:34, 20:27] = tile
+    sat, unit = summed_area(value)
+    here = np.array([[1.0, 12.0, 2.0, 11.0, 0.4], [4.0, 9.0, 5.0, 8.0, 0.25]])
+    there = here + np.array([23.0, 23.0, 17.0, 17.0, 0.0])
+    seen = np.array([[0.0, 6.0, 0.0, 40.0, 0.5]])
+    seen_there = seen + np.array([23.0, 23.0, 0.0, 0.0, 0.0])
+    assert expected_capture(sat, unit, here, seen) == expected_capture(sat, unit, there, seen_there)
+
+
+def test_summed_area_holds_the_values_to_half_a_unit_in_int64():
+    v = np.random.default_rng(0).random((3, 100, 100))
+    sat, unit = summed_area(v)
+    assert sat.dtype == np.int64 and sat.shape == (3, 101, 101)
+    assert unit == 2.0**-49
+    assert (sat[:, 0] == 0).all() and (sat[:, :, 0] == 0).all()
+    cells = np.diff(np.diff(sat, axis=1), axis=2) * unit
+    assert np.abs(cells - v).max() <= unit / 2
+    big = summed_area(v * 1e6)[1]
+    assert big > unit and np.abs(summed_area(v * 1e6)[0]).max() < 2**63 - 1
 
 
 def _reach_by_bfs(drones, depth):
