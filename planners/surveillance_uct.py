@@ -288,7 +288,8 @@ def expected_capture(sat, unit, now, seen):
     ``sat`` and ``unit`` are the value map's :func:`summed_area`.
 
     Per cell, P = (1 - prod over now's windows of (1 - f)) * prod over seen's of (1 - f),
-    the products taken in window order. The windows' edges cut now's bounding box into
+    the products taken in window order (of seen's, only those that overlap now's bounding
+    box and capture something can change one). The windows' edges cut that box into
     bands of rows and, within a band, segments of columns over which both products are
     constant, so each product is formed once per segment and multiplies the segment's value
     sum (four look-ups); segments no window of ``now`` covers add exactly 0 and are skipped.
@@ -301,7 +302,15 @@ def expected_capture(sat, unit, now, seen):
     c0, c1 = int(now[:, 2].min()), int(now[:, 3].max())
     if r1 <= r0 or c1 <= c0:
         return 0.0
-    n_now, n_seen = now.shape[0], seen.shape[0]
+    n_now = now.shape[0]
+    # only the earlier pictures that overlap now's box, with something to multiply, matter
+    over = np.empty(seen.shape[0], np.int64)
+    n_seen = 0
+    for k in range(seen.shape[0]):
+        if (seen[k, 0] < r1 and seen[k, 1] > r0 and seen[k, 2] < c1 and seen[k, 3] > c0
+                and seen[k, 1] > seen[k, 0] and seen[k, 3] > seen[k, 2] and seen[k, 4] != 0.0):
+            over[n_seen] = k
+            n_seen += 1
     n_edges = 2 * (n_now + n_seen) + 2
     bands = np.empty(n_edges, np.int64)
     n_bands = _add_cut(bands, 0, r0, r0, r1)
@@ -309,7 +318,7 @@ def expected_capture(sat, unit, now, seen):
     for k in range(n_now):
         n_bands = _add_cut(bands, n_bands, int(now[k, 0]), r0, r1)
         n_bands = _add_cut(bands, n_bands, int(now[k, 1]), r0, r1)
-    for k in range(n_seen):
+    for k in over[:n_seen]:
         n_bands = _add_cut(bands, n_bands, int(seen[k, 0]), r0, r1)
         n_bands = _add_cut(bands, n_bands, int(seen[k, 1]), r0, r1)
     rows_now = np.empty(n_now, np.int64)
@@ -328,8 +337,8 @@ def expected_capture(sat, unit, now, seen):
         if k_now == 0:
             continue
         k_seen = 0
-        for k in range(n_seen):
-            if seen[k, 0] <= ra < seen[k, 1] and seen[k, 3] > seen[k, 2]:
+        for k in over[:n_seen]:
+            if seen[k, 0] <= ra < seen[k, 1]:
                 rows_seen[k_seen] = k
                 k_seen += 1
         n_cuts = _add_cut(cuts, 0, c0, c0, c1)
