@@ -7,16 +7,19 @@ of the inside edge of an inclusion polygon, or of the maximum altitude, and says
 stopped it; the vehicle then brakes and holds there. Inside the stopping band a step is
 allowed only if it does not get closer. The vehicle must stay inside every inclusion polygon.
 
-Every limit's clearance is 1-Lipschitz (a distance to a boundary, or a height), so a point
-with clearance ``c`` has a ball of radius ``c`` around it that no limit reaches; the guard
-keeps the last such ball and passes a step that starts and ends inside it without sampling
-it (the answer sampling would give), so a vehicle far from its fences pays one clearance
-computation every ``c`` metres instead of one per step.
+Every limit's clearance is 1-Lipschitz (a distance to a boundary, or a height), so a limit
+whose clearance at some point is ``c`` comes no nearer than ``stop_m`` within ``c`` of it.
+The guard keeps, per limit, the last point where it computed that limit's clearance, and
+samples a step only against the limits that may reach it by that bound (the answers of
+sampling against all of them): a vehicle far from its fences samples nothing, and one
+inside a keep-out that was just uploaded samples that keep-out alone, not the operating
+area's inclusion polygon or a keep-out across the map.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,6 +61,39 @@ def fence_polygons(plan: FencePlan, frame: LocalFrame) -> tuple[list[Vec], list[
     return excl, incl
 
 
+#: a polygon edge as floats: its start ``x0, y0``, its vector ``abx, aby``, its squared
+#: length (at least 1e-300, as ``mission.signed_distance`` takes it) and its end ``x1, y1``
+_Edge = tuple[float, float, float, float, float, float, float]
+
+
+def _float_edges(poly: Vec) -> list[_Edge]:
+    edges = []
+    for (x0, y0), (x1, y1) in zip(poly.tolist(), np.roll(poly, -1, axis=0).tolist(), strict=True):
+        abx, aby = x1 - x0, y1 - y0
+        edges.append((x0, y0, abx, aby, max(abx * abx + aby * aby, 1e-300), x1, y1))
+    return edges
+
+
+def _signed_distance_floats(px: float, py: float, edges: list[_Edge]) -> float:
+    """``mission.signed_distance`` of one point, edge by edge on floats: the same operations
+    in the same order, so the same float (tested); numpy's call costs about ten times more
+    for one point against a keep-out's dozen edges."""
+    d = math.inf
+    crossings = 0
+    for x0, y0, abx, aby, ab2, x1, y1 in edges:
+        t = min(max(((px - x0) * abx + (py - y0) * aby) / ab2, 0.0), 1.0)
+        dx, dy = px - (x0 + t * abx), py - (y0 + t * aby)
+        d = min(d, math.sqrt(dx * dx + dy * dy))
+        if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
+            crossings += 1
+    return -d if crossings % 2 == 1 else d
+
+
+#: below this many point-edge pairs a step's clearance of one polygon is computed on floats,
+#: above it by numpy (the same floats either way)
+_FLOAT_PAIRS = 256
+
+
 @dataclass
 class FenceGuard:
     """The enforced limits; ``max_alt`` is metres above home (None: no altitude limit)."""
@@ -66,73 +102,133 @@ class FenceGuard:
     inclusions: list[Vec] = field(default_factory=list)
     max_alt: float | None = None
     stop_m: float = 1.0
-    _free: tuple[Vec, float] | None = field(default=None, repr=False, compare=False)
-    """A point and its clearance: the ball around it is free of every limit."""
+    _known: dict[int, tuple[float, float, float, float]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+    """Per limit (its index in :meth:`clearance`'s order): a point ``x, y, z`` where its
+    clearance ``c`` was computed; no point within ``c`` of it (horizontally for a polygon,
+    vertically for the altitude) is nearer that limit than ``stop_m``."""
+    _edges: list[list[_Edge]] = field(default_factory=list, repr=False, compare=False)
+    """Each polygon's edges (exclusions, then inclusions) as floats."""
 
-    def clearance(self, points: Vec) -> tuple[Vec, NDArray[np.int_]]:
-        """Per point (``(M, 3)``): distance to the nearest limit minus ``stop_m``, and its type."""
+    def __post_init__(self) -> None:
+        self._edges = [_float_edges(p) for p in [*self.exclusions, *self.inclusions]]
+
+    def _count(self) -> int:
+        return len(self.exclusions) + len(self.inclusions) + (self.max_alt is not None)
+
+    def clearance(
+        self, points: Vec, which: Sequence[int] | None = None
+    ) -> tuple[Vec, NDArray[np.int_]]:
+        """Per point (``(M, 3)``): distance to the nearest limit minus ``stop_m``, and its type.
+
+        ``which``: only these limits (exclusions, then inclusions, then the altitude), in
+        that order; the others count as infinitely far."""
         pts = np.atleast_2d(points)
         best = np.full(len(pts), np.inf)
         kind = np.full(len(pts), BREACH_NONE)
-        xy = pts[:, :2]
-        for poly in self.exclusions:
-            c = np.asarray(signed_distance(xy, poly)) - self.stop_m
-            kind = np.where(c < best, BREACH_BOUNDARY, kind)
-            best = np.minimum(best, c)
-        for poly in self.inclusions:
-            c = -np.asarray(signed_distance(xy, poly)) - self.stop_m
-            kind = np.where(c < best, BREACH_BOUNDARY, kind)
-            best = np.minimum(best, c)
-        if self.max_alt is not None:
-            c = self.max_alt - pts[:, 2] - min(self.stop_m, 0.5)
-            kind = np.where(c < best, BREACH_MAXALT, kind)
+        for i in range(self._count()) if which is None else which:
+            c, breach = self._one(pts, i)
+            kind = np.where(c < best, breach, kind)
             best = np.minimum(best, c)
         return best, kind
 
+    def _one(self, pts: Vec, i: int) -> tuple[Vec, int]:
+        """Limit ``i``'s clearance at each point, and its breach type."""
+        n_excl, n_poly = len(self.exclusions), len(self.exclusions) + len(self.inclusions)
+        if i < n_excl:
+            return np.asarray(signed_distance(pts[:, :2], self.exclusions[i])) - self.stop_m, (
+                BREACH_BOUNDARY
+            )
+        if i < n_poly:
+            poly = self.inclusions[i - n_excl]
+            return -np.asarray(signed_distance(pts[:, :2], poly)) - self.stop_m, BREACH_BOUNDARY
+        assert self.max_alt is not None
+        return self.max_alt - pts[:, 2] - min(self.stop_m, 0.5), BREACH_MAXALT
+
     def limit(self, p0: Vec, p1: Vec) -> tuple[Vec, int]:
-        """How far along ``p0 -> p1`` the vehicle may go, and the breach type that stopped it."""
+        """How far along ``p0 -> p1`` the vehicle may go, and the breach type that stopped it.
+
+        The step is sampled against the limits that may come within ``stop_m`` of it (those
+        that cannot, by their last known clearance and how far the step is from where it was
+        known, are left out: every answer below depends on them only through the sign of a
+        clearance, which they cannot make negative), so it gives the answers of sampling
+        against every limit."""
         if not (self.exclusions or self.inclusions or self.max_alt is not None):
             return p1, BREACH_NONE
-        if self._in_free_ball(p0, p1):
+        near = self._near(p0, p1)
+        if not near:
             return p1, BREACH_NONE
         length = norm(p1 - p0)
         n = max(2, math.ceil(length / max(0.25, self.stop_m / 2.0)) + 1)
         t = np.linspace(0.0, 1.0, n)
         pts = p0 + t[:, None] * (p1 - p0)
-        c, kind = self.clearance(pts)
-        if c[-1] > 0.0:
-            self._free = p1.copy(), float(c[-1])
+        c, kind = self._sampled(pts, near)
         if c[0] < 0.0:
             # already inside the stopping band: any step that does not get closer is allowed
             return (p1, BREACH_NONE) if c[-1] >= c[0] - 1e-9 else (p0, int(kind[-1]))
-        bad = np.flatnonzero(c < 0.0)
-        if len(bad) == 0:
+        k = next((k for k, ck in enumerate(c) if ck < 0.0), None)
+        if k is None:
             return p1, BREACH_NONE
-        k = int(bad[0])
         lo, hi = t[k - 1], t[k]
         for _ in range(30):
             mid = 0.5 * (lo + hi)
-            if self.clearance(p0 + mid * (p1 - p0))[0][0] >= 0.0:
+            if self._sampled(np.atleast_2d(p0 + mid * (p1 - p0)), near)[0][0] >= 0.0:
                 lo = mid
             else:
                 hi = mid
         return p0 + lo * (p1 - p0), int(kind[k])
 
-    def _in_free_ball(self, p0: Vec, p1: Vec) -> bool:
-        """Whether the segment ``p0 -> p1`` lies inside the last free ball, or else the ball
-        around ``p1`` (both ends inside, with a margin for rounding): every point of it then
-        has a positive clearance."""
-        if self._free is None:
-            return False
-        centre, radius = self._free
-        reach = max(norm(p0 - centre), norm(p1 - centre))
-        if reach < radius - 1e-6:
-            return True
-        c = float(self.clearance(p1)[0][0])
-        if c <= 0.0:
-            return False
-        self._free = p1.copy(), c
-        return norm(p0 - p1) < c - 1e-6
+    def _sampled(self, pts: Vec, near: list[int]) -> tuple[list[float], list[int]]:
+        """:meth:`clearance` of the ``near`` limits at ``pts`` (the same floats); each limit's
+        clearance at the last point is kept as its new known point."""
+        best = [math.inf] * len(pts)
+        kind = [BREACH_NONE] * len(pts)
+        xyz = pts.tolist()
+        for i in near:
+            c, breach = self._one_floats(pts, xyz, i)
+            self._known[i] = (*xyz[-1], c[-1])
+            for k, ck in enumerate(c):
+                if ck < best[k]:
+                    best[k], kind[k] = ck, breach
+        return best, kind
+
+    def _one_floats(self, pts: Vec, xyz: list[list[float]], i: int) -> tuple[list[float], int]:
+        """:meth:`_one` as floats; few points against a small polygon edge by edge."""
+        n_excl = len(self.exclusions)
+        if i < len(self._edges) and len(xyz) * len(self._edges[i]) <= _FLOAT_PAIRS:
+            edges = self._edges[i]
+            sd = [_signed_distance_floats(x, y, edges) for x, y, _ in xyz]
+            if i < n_excl:
+                return [d - self.stop_m for d in sd], BREACH_BOUNDARY
+            return [-d - self.stop_m for d in sd], BREACH_BOUNDARY
+        if i == self._count() - 1 and self.max_alt is not None:
+            m = min(self.stop_m, 0.5)
+            return [self.max_alt - z - m for _, _, z in xyz], BREACH_MAXALT
+        c, breach = self._one(pts, i)
+        return c.tolist(), breach
+
+    def _near(self, p0: Vec, p1: Vec) -> list[int]:
+        """The limits that may come within ``stop_m`` of the segment ``p0 -> p1``: those not
+        known, or whose known clearance, less the farther end's distance from where it was
+        known (the segment lies in the ball that end reaches), is not above a margin for
+        rounding. Every clearance is 1-Lipschitz."""
+        x0, y0, z0 = float(p0[0]), float(p0[1]), float(p0[2])
+        x1, y1, z1 = float(p1[0]), float(p1[1]), float(p1[2])
+        n_poly = len(self.exclusions) + len(self.inclusions)
+        near = []
+        for i in range(self._count()):
+            known = self._known.get(i)
+            if known is not None:
+                x, y, z, c = known
+                if i < n_poly:
+                    reach = max(math.hypot(x0 - x, y0 - y), math.hypot(x1 - x, y1 - y))
+                else:
+                    reach = max(abs(z0 - z), abs(z1 - z))
+                if c - reach > 1e-6:
+                    continue
+            near.append(i)
+        return near
 
 
 @dataclass
