@@ -27,7 +27,7 @@ import numpy as np
 from mission import FencePlan, LocalFrame, MissionItem, MissionType
 from mission.clock import Clock
 from sim.vehicle import commands, telemetry
-from sim.vehicle.avoidance import route
+from sim.vehicle.avoidance import Router
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
 from sim.vehicle.kinematics import Limits, State, norm, step
 from sim.vehicle.link import VehicleLink, mavlink
@@ -214,6 +214,7 @@ class Autopilot:
         excl, incl = fence_polygons(self.fence_plan, self.frame) if kinds & 4 else ([], [])
         max_alt = p["FENCE_ALT_MAX"] if kinds & 1 else None
         self.guard = FenceGuard(excl, incl, max_alt, stop_m=p["FENCE_MARGIN"] / 2)
+        self.router: Router | None = None  # built when first asked to route around this fence
         self.path_goal = None
 
     # -- one tick ----------------------------------------------------------------------------
@@ -355,10 +356,9 @@ class Autopilot:
         ):
             return goal
         if self.path_goal is None or not _same_goal(self.path_goal, goal):
-            margin = self.params["FENCE_MARGIN"]
-            self.path = route(self.state.pos, goal, g.exclusions, g.inclusions, margin) or [
-                goal[:2]
-            ]
+            if self.router is None:
+                self.router = Router(g.exclusions, g.inclusions, self.params["FENCE_MARGIN"])
+            self.path = self.router.route(self.state.pos, goal) or [goal[:2]]
             self.path_goal = goal.copy()
         while len(self.path) > 1 and norm(self.state.pos[:2] - self.path[0]) < 0.5:
             self.path.pop(0)

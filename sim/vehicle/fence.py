@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mission import FencePlan, LocalFrame, polygon_to_local, signed_distance
+from sim.vehicle import planar
 from sim.vehicle.kinematics import norm
 
 __all__ = [
@@ -61,34 +62,6 @@ def fence_polygons(plan: FencePlan, frame: LocalFrame) -> tuple[list[Vec], list[
     return excl, incl
 
 
-#: a polygon edge as floats: its start ``x0, y0``, its vector ``abx, aby``, its squared
-#: length (at least 1e-300, as ``mission.signed_distance`` takes it) and its end ``x1, y1``
-_Edge = tuple[float, float, float, float, float, float, float]
-
-
-def _float_edges(poly: Vec) -> list[_Edge]:
-    edges = []
-    for (x0, y0), (x1, y1) in zip(poly.tolist(), np.roll(poly, -1, axis=0).tolist(), strict=True):
-        abx, aby = x1 - x0, y1 - y0
-        edges.append((x0, y0, abx, aby, max(abx * abx + aby * aby, 1e-300), x1, y1))
-    return edges
-
-
-def _signed_distance_floats(px: float, py: float, edges: list[_Edge]) -> float:
-    """``mission.signed_distance`` of one point, edge by edge on floats: the same operations
-    in the same order, so the same float (tested); numpy's call costs about ten times more
-    for one point against a keep-out's dozen edges."""
-    d = math.inf
-    crossings = 0
-    for x0, y0, abx, aby, ab2, x1, y1 in edges:
-        t = min(max(((px - x0) * abx + (py - y0) * aby) / ab2, 0.0), 1.0)
-        dx, dy = px - (x0 + t * abx), py - (y0 + t * aby)
-        d = min(d, math.sqrt(dx * dx + dy * dy))
-        if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
-            crossings += 1
-    return -d if crossings % 2 == 1 else d
-
-
 #: below this many point-edge pairs a step's clearance of one polygon is computed on floats,
 #: above it by numpy (the same floats either way)
 _FLOAT_PAIRS = 256
@@ -108,11 +81,11 @@ class FenceGuard:
     """Per limit (its index in :meth:`clearance`'s order): a point ``x, y, z`` where its
     clearance ``c`` was computed; no point within ``c`` of it (horizontally for a polygon,
     vertically for the altitude) is nearer that limit than ``stop_m``."""
-    _edges: list[list[_Edge]] = field(default_factory=list, repr=False, compare=False)
+    _edges: list[list[planar.Edge]] = field(default_factory=list, repr=False, compare=False)
     """Each polygon's edges (exclusions, then inclusions) as floats."""
 
     def __post_init__(self) -> None:
-        self._edges = [_float_edges(p) for p in [*self.exclusions, *self.inclusions]]
+        self._edges = [planar.edges(p) for p in [*self.exclusions, *self.inclusions]]
 
     def _count(self) -> int:
         return len(self.exclusions) + len(self.inclusions) + (self.max_alt is not None)
@@ -198,7 +171,7 @@ class FenceGuard:
         n_excl = len(self.exclusions)
         if i < len(self._edges) and len(xyz) * len(self._edges[i]) <= _FLOAT_PAIRS:
             edges = self._edges[i]
-            sd = [_signed_distance_floats(x, y, edges) for x, y, _ in xyz]
+            sd = [planar.signed_distance(x, y, edges) for x, y, _ in xyz]
             if i < n_excl:
                 return [d - self.stop_m for d in sd], BREACH_BOUNDARY
             return [-d - self.stop_m for d in sd], BREACH_BOUNDARY

@@ -61,8 +61,8 @@ def pairwise_route(start, goal, exclusions, inclusions, margin):
 @pytest.mark.parametrize("seed", range(4))
 def test_route_is_the_pairwise_visibility_graphs_shortest_path(seed):
     rng = np.random.default_rng(seed)
-    routed = 0
-    for _ in range(40):
+    routed = inside = 0
+    for _ in range(60):
         area = np.array([[-300, -300], [300, -300], [300, 300], [-300, 300]], float)
         inclusions = [area + rng.normal(0.0, 5.0, (4, 2))]
         exclusions = [
@@ -72,6 +72,9 @@ def test_route_is_the_pairwise_visibility_graphs_shortest_path(seed):
         start, goal = rng.uniform(-280, 280, 2), rng.uniform(-280, 280, 2)
         if exclusions and rng.random() < 0.3:  # in the braking band of a keep-out
             start = exclusions[0][0] + rng.normal(0.0, 0.3, 2)
+        elif exclusions and rng.random() < 0.3:  # inside a keep-out: no route, no graph
+            start = exclusions[-1].mean(axis=0) + rng.normal(0.0, 10.0, 2)
+            inside += 1
         got = route(start, goal, exclusions, inclusions, 2.0)
         want = pairwise_route(start, goal, exclusions, inclusions, 2.0)
         if want is None:
@@ -81,3 +84,4 @@ def test_route_is_the_pairwise_visibility_graphs_shortest_path(seed):
         assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
         routed += len(want) > 1
     assert routed >= 3  # the graph was searched, not only the direct line
+    assert inside >= 3

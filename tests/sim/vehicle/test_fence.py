@@ -1,7 +1,6 @@
-"""The fence guard's shortcuts give the answers of sampling every step against every limit:
-the clearance on floats is ``mission.signed_distance`` bit for bit, and a guard that leaves
-out the limits its known clearances put out of reach stops the vehicle exactly where
-sampling all of them does."""
+"""The fence guard's shortcuts give the answers of sampling every step against every limit
+with numpy: a guard that leaves out the limits its known clearances put out of reach, and
+computes the others on floats, stops the vehicle exactly where sampling all of them does."""
 
 from __future__ import annotations
 
@@ -11,22 +10,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mission import signed_distance
 from mission.geometry import buffer_segment
-from sim.vehicle.fence import BREACH_NONE, FenceGuard, _float_edges, _signed_distance_floats
-
-coordinate = st.floats(-200.0, 200.0, allow_nan=False, allow_infinity=False)
-point = st.tuples(coordinate, coordinate)
-
-
-@settings(max_examples=400, deadline=None)
-@given(st.lists(point, min_size=3, max_size=20), st.lists(point, min_size=1, max_size=8))
-def test_the_clearance_on_floats_is_signed_distance_bit_for_bit(vertices, points):
-    poly = np.array(vertices, dtype=float)
-    points = [*points, *vertices[:2]]  # vertices themselves: on the boundary
-    want = signed_distance(np.array(points), poly)
-    got = [_signed_distance_floats(x, y, _float_edges(poly)) for x, y in points]
-    assert [float(w) for w in want] == got
+from sim.vehicle.fence import BREACH_NONE, FenceGuard
 
 
 def _sampled_everywhere(guard: FenceGuard, p0: np.ndarray, p1: np.ndarray):
