@@ -8,8 +8,9 @@ them where to go (:meth:`MavlinkFleet.fly`):
   vehicle), then each drone whose target cell changed gets a waypoint mission to it
   (home, the cell centre with a hold), uploaded and verified by downloading it back. A
   refused or timed-out upload is retried; if every attempt fails the drone goes on with its
-  last mission, and the timeline says so. Each vehicle's uploads run one after the other,
-  the two vehicles' side by side (:func:`~gcs_bridge.mavlink.run_flows`).
+  last mission, and the timeline says so. Each vehicle's uploads run one after the other
+  (a fence and a mission: both uploads, then both downloads back), the two vehicles' side
+  by side (:func:`~gcs_bridge.mavlink.run_flows`).
 - ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
   received after its mission was verified) is within the waypoint radius of its target
   cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds, at least
@@ -51,8 +52,10 @@ from gcs_bridge.mavlink import (
     Message,
     StationConfig,
     TransferConfig,
+    VerifiedUpload,
     run_flows,
     verify_flow,
+    verify_flows,
 )
 from mission import MissionItem, MissionType, waypoint_mission
 from mission.wire import mavlink
@@ -356,34 +359,52 @@ class MavlinkFleet:
     def _drone_uploads(
         self, drone: Drone, fence: list[MissionItem] | None, cell: Position | None
     ) -> Flow[bool]:
-        """One vehicle's fence (if given) and mission (if given); whether the mission was."""
-        if fence is not None and (yield from self._verified(drone, fence, MissionType.FENCE)):
-            self.counters.fences_uploaded += 1
-        if cell is None:
-            return True
-        lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
-        items = waypoint_mission(
-            [(lat, lon, agl)],
-            flavour=drone.flavour,  # type: ignore[arg-type]
-            home=drone.home,
-            acceptance_radius_m=self.config.acceptance_radius_m,
-            hold_s=self.config.hold_s,
-        )
-        if not (yield from self._verified(drone, items, MissionType.MISSION)):
-            return False
-        self.counters.missions_uploaded += 1
-        drone.target = cell
-        drone.mission_ok_at = self.clock()
+        """One vehicle's fence (if given) and mission (if given); whether the mission was.
+
+        Both are uploaded before either is downloaded back (the fence first: it is in force
+        before the mission flies), so the drone flies the fence's download sooner; a plan
+        that did not verify is then retried on its own."""
+        plans: list[tuple[list[MissionItem], MissionType]] = []
+        if fence is not None:
+            plans.append((fence, MissionType.FENCE))
+        if cell is not None:
+            lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
+            items = waypoint_mission(
+                [(lat, lon, agl)],
+                flavour=drone.flavour,  # type: ignore[arg-type]
+                home=drone.home,
+                acceptance_radius_m=self.config.acceptance_radius_m,
+                hold_s=self.config.hold_s,
+            )
+            plans.append((items, MissionType.MISSION))
+        if not drone.live:
+            return cell is None
+        first = yield from verify_flows(self.station, drone.sysid, plans)
+        for (items, kind), result in zip(plans, first, strict=True):
+            ok = yield from self._verified(drone, items, kind, result)
+            if kind == MissionType.FENCE:
+                self.counters.fences_uploaded += ok
+            elif not ok:
+                return False
+        if cell is not None:
+            self.counters.missions_uploaded += 1
+            drone.target = cell
+            drone.mission_ok_at = self.clock()
         return True
 
-    def _verified(self, drone: Drone, items: list[MissionItem], kind: MissionType) -> Flow[bool]:
-        """Upload and verify, retried; False (and the timeline told) if every attempt failed."""
+    def _verified(
+        self, drone: Drone, items: list[MissionItem], kind: MissionType, first: VerifiedUpload
+    ) -> Flow[bool]:
+        """``first`` (a verified upload's result), retried; False (and the timeline told) if
+        every attempt failed."""
         what = "mission" if kind == MissionType.MISSION else "fence"
         attempts = self.config.upload_attempts
+        result = first
         for attempt in range(1, attempts + 1):
-            if not drone.live:
-                return False
-            result = yield from verify_flow(self.station, drone.sysid, items, kind)
+            if attempt > 1:
+                if not drone.live:
+                    return False
+                result = yield from verify_flow(self.station, drone.sysid, items, kind)
             self.counters.transfer_retries += result.upload.retries + (
                 result.download.retries if result.download is not None else 0
             )

@@ -15,7 +15,8 @@ Layers, each importing only those above it in this list:
 - ``station``: :class:`GroundStation`, the loop that runs all of it on one link.
 - ``flows``: :func:`run_flows`, sequences of operations (one per vehicle) run side by side.
 - ``plans``: :func:`upload_and_verify` (upload, download back, compare), and the same as a
-  flow (:func:`verify_flow`) to verify on several vehicles at once.
+  flow (:func:`verify_flow`) to verify on several vehicles at once; :func:`verify_flows`
+  uploads several plans to one vehicle before downloading any back.
 - ``testing``: :class:`MockAutopilot`, a vehicle with faults to order.
 
 Errors: transfers and commands never raise for what a vehicle does; they finish with a
@@ -29,7 +30,13 @@ from gcs_bridge.mavlink.clock import Clock, FakeClock, MonotonicClock
 from gcs_bridge.mavlink.command import Command, CommandConfig, CommandOutcome, CommandResult
 from gcs_bridge.mavlink.flows import Flow, run_flows
 from gcs_bridge.mavlink.link import Link, LinkConfig, LinkStats, MavlinkLink, open_link
-from gcs_bridge.mavlink.plans import VerifiedUpload, compare_items, upload_and_verify, verify_flow
+from gcs_bridge.mavlink.plans import (
+    VerifiedUpload,
+    compare_items,
+    upload_and_verify,
+    verify_flow,
+    verify_flows,
+)
 from gcs_bridge.mavlink.signing import SigningConfig, key_from_hex, key_from_passphrase
 from gcs_bridge.mavlink.station import GroundStation, NoVehicle, StationConfig
 from gcs_bridge.mavlink.telemetry import FenceStatus, Position, Telemetry, VehicleInfo
@@ -87,4 +94,5 @@ __all__ = [
     "upload_and_verify",
     "validate_items",
     "verify_flow",
+    "verify_flows",
 ]

@@ -22,7 +22,7 @@ from gcs_bridge.mavlink.station import GroundStation
 from gcs_bridge.mavlink.transfer import Result, TransferOutcome
 from mission.items import Frame, MissionItem, MissionType
 
-__all__ = ["VerifiedUpload", "compare_items", "upload_and_verify", "verify_flow"]
+__all__ = ["VerifiedUpload", "compare_items", "upload_and_verify", "verify_flow", "verify_flows"]
 
 _F32 = struct.Struct("<f")
 _FLOAT_TWIN = {
@@ -109,28 +109,53 @@ def verify_flow(
 ) -> Flow[VerifiedUpload]:
     """:func:`upload_and_verify` as a :mod:`~gcs_bridge.mavlink.flows` flow, to run beside
     the flows of other vehicles (:func:`~gcs_bridge.mavlink.flows.run_flows`)."""
+    return (yield from verify_flows(station, sysid, [(items, mission_type)], ignore_home))[0]
+
+
+def verify_flows(
+    station: GroundStation,
+    sysid: int,
+    plans: Sequence[tuple[Sequence[MissionItem], MissionType]],
+    ignore_home: bool | None = None,
+) -> Flow[list[VerifiedUpload]]:
+    """:func:`verify_flow` of several plans on one vehicle: every upload in order, then every
+    download back in order. A plan uploaded after another is in force without waiting for
+    the other's download (a mission after its fence flies that much sooner; the fence is
+    still in force before it). Each result is :func:`verify_flow`'s (``elapsed_s`` counted
+    from the first upload)."""
     start = station.clock.now()
-    mission_type = MissionType(mission_type)
     if ignore_home is None:
         info = station.telemetry.vehicle(sysid)
         ignore_home = info is not None and info.is_ardupilot
-    sent: TransferOutcome = yield (
-        station.upload_op(sysid, items, mission_type)
-        if items
-        else station.clear_op(sysid, mission_type)
-    )
-    ack_lost = sent.result is Result.TIMEOUT and sent.all_items_sent
-    if not sent.ok and not ack_lost:
-        return VerifiedUpload(
-            sent.result, mission_type, sent, None, (), station.clock.now() - start
+    sent: list[TransferOutcome] = []
+    for items, mission_type in plans:
+        sent.append(
+            (
+                yield (
+                    station.upload_op(sysid, items, MissionType(mission_type))
+                    if items
+                    else station.clear_op(sysid, MissionType(mission_type))
+                )
+            )
         )
-    back: TransferOutcome = yield station.download_op(sysid, mission_type)
-    if not back.ok:
-        return VerifiedUpload(
-            back.result, mission_type, sent, back, (), station.clock.now() - start
+    results = []
+    for (items, mission_type), up in zip(plans, sent, strict=True):
+        kind = MissionType(mission_type)
+        ack_lost = up.result is Result.TIMEOUT and up.all_items_sent
+        if not up.ok and not ack_lost:
+            results.append(
+                VerifiedUpload(up.result, kind, up, None, (), station.clock.now() - start)
+            )
+            continue
+        back: TransferOutcome = yield station.download_op(sysid, kind)
+        if not back.ok:
+            results.append(
+                VerifiedUpload(back.result, kind, up, back, (), station.clock.now() - start)
+            )
+            continue
+        differences = tuple(compare_items(items, back.items, ignore_home))
+        result = Result.MISMATCH if differences else Result.SUCCESS
+        results.append(
+            VerifiedUpload(result, kind, up, back, differences, station.clock.now() - start)
         )
-    differences = tuple(compare_items(items, back.items, ignore_home))
-    result = Result.MISMATCH if differences else Result.SUCCESS
-    return VerifiedUpload(
-        result, mission_type, sent, back, differences, station.clock.now() - start
-    )
+    return results

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from gcs_bridge.mavlink import GroundStation, run_flows, upload_and_verify, verify_flow
+from gcs_bridge.mavlink import (
+    GroundStation,
+    run_flows,
+    upload_and_verify,
+    verify_flow,
+    verify_flows,
+)
 from gcs_bridge.mavlink.link import LinkConfig
 from gcs_bridge.mavlink.memlink import Faults, MemoryNetwork
 from gcs_bridge.mavlink.testing import MockAutopilot
@@ -60,3 +66,38 @@ def test_a_flow_that_asks_for_nothing_returns_at_once():
         yield  # a generator
 
     assert run_flows(station, [nothing()]) == ["done"]
+
+
+def _mission_up_at(sequential: bool) -> tuple[float, float, list[bool]]:
+    """When vehicle 1 held the mission, when the flow returned (from its start), the oks."""
+    station, mocks, network = two_vehicles()
+    fence, mission = waypoints(6, MissionType.FENCE), waypoints(4)
+    start = network.clock.now()
+    up_at: list[float] = []
+    network.add_actor(
+        lambda: up_at.append(network.clock.now())
+        if not up_at and mocks[1].plans[MissionType.MISSION] == mission
+        else None
+    )
+
+    def flow():
+        if sequential:
+            first = yield from verify_flow(station, 1, fence, MissionType.FENCE)
+            second = yield from verify_flow(station, 1, mission, MissionType.MISSION)
+            return [first, second]
+        plans = [(fence, MissionType.FENCE), (mission, MissionType.MISSION)]
+        return (yield from verify_flows(station, 1, plans))
+
+    results = run_flows(station, [flow()])[0]
+    assert mocks[1].plans[MissionType.FENCE] == fence
+    assert [r.mission_type for r in results] == [MissionType.FENCE, MissionType.MISSION]
+    return up_at[0] - start, network.clock.now() - start, [r.ok for r in results]
+
+
+def test_verify_flows_puts_the_mission_up_before_the_fence_is_downloaded_back():
+    up_s, total_s, oks = _mission_up_at(sequential=False)
+    ref_up_s, ref_total_s, ref_oks = _mission_up_at(sequential=True)
+    assert oks == ref_oks == [True, True]
+    # the fence's download (6 items: 7 round trips of 0.1 s) is no longer before the mission
+    assert up_s < ref_up_s - 0.5
+    assert abs(total_s - ref_total_s) < 0.15  # the same transfers in all
