@@ -274,6 +274,8 @@ class Autopilot:
         for kind, seq in self.nav.events:
             if kind == "reached":
                 self.link.send(mavlink.MAVLink_mission_item_reached_message(seq))
+                # where it is goes with it: the position stream is due now, then at its rate
+                self.streams.due_now(mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, self.clock.now())
             else:
                 self.link.send(telemetry.build(self, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT))
         self.nav.events.clear()

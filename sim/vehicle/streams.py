@@ -41,6 +41,11 @@ class Streams:
         self.next_due[msg_id] = now
         return True
 
+    def due_now(self, msg_id: int, now: float) -> None:
+        """A streamed message is due at once (its interval counts again from then)."""
+        if msg_id in self.intervals:
+            self.next_due[msg_id] = min(self.next_due.get(msg_id, now), now)
+
     def interval_us(self, msg_id: int) -> int:
         return int(self.intervals[msg_id] * 1e6) if msg_id in self.intervals else -1
 

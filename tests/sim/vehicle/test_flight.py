@@ -269,3 +269,28 @@ def test_navigator_runs_do_jump_delays_and_roi_as_copter_does():
     assert nav.roi is not None and nav.roi.seq == 0
     assert nav.jumps == {2: 2}
     assert 5.5 <= t <= 7.5  # three 2 s delays: once, then after each of the two jumps
+
+
+def test_a_reached_waypoint_is_followed_by_the_position_at_once():
+    fence = FencePlan((operating_area(INCIDENT),)).to_items()
+    h, mission = flight_with(fence, [(0, 0, 0), (2, 0, 0)])
+    h.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5_000_000)
+    reached = []
+    for _ in range(600):  # 60 s in ticks of 0.1 s, a fix streamed every 5 s
+        fly(h, 0.1)
+        tick = [
+            m for m in h.take() if m.get_type() in ("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT")
+        ]
+        for i, m in enumerate(tick):
+            if m.get_type() != "MISSION_ITEM_REACHED":
+                continue
+            reached.append(m.seq)
+            fix = tick[i + 1]  # in the same tick, right after it: where the vehicle is
+            assert fix.get_type() == "GLOBAL_POSITION_INT"
+            target = mission[m.seq]
+            (e0, n0), (e1, n1) = polygon_to_local(
+                INCIDENT.local,
+                [(fix.lat * 1e-7, fix.lon * 1e-7), (target.x * 1e-7, target.y * 1e-7)],
+            )
+            assert np.hypot(e1 - e0, n1 - n0) <= 2.0
+    assert reached == [1, 2, 3]
