@@ -34,7 +34,7 @@ SUPPRESSION = ("ldm", "gdm", "firefighting", "immediate", "none")
 #: 10 m/s, or a 20 m descent at 1.5 m/s) then takes 0.03-0.07 s, the lockstep bound is its
 #: floor of 1 s of wall time, and the vehicles still fly in 0.1 s simulated steps, about
 #: 11 % of a core while they move (docs/loopback.md, "Time")
-DEFAULT_SPEEDUP = 200.0
+DEFAULT_SPEEDUP = 500.0
 #: planner iterations of the warm-up before the vehicles fly: enough for every kernel's
 #: selection, expansion, roll-out and backup to run once
 WARM_UP_ITERATIONS = 4

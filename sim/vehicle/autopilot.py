@@ -51,8 +51,8 @@ def _same_goal(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 #: while a tick integrates, the link is read every this many sub-steps, so a transfer is
-#: answered within a few of them rather than after the tick's whole flight (at speed-up 200
-#: a 50 Hz tick is 40 sub-steps)
+#: answered within a few of them rather than after the tick's whole flight (at speed-up 500
+#: a 200 Hz tick is 25 sub-steps)
 POLL_SUBSTEPS = 4
 
 #: the largest roll and pitch shown (rad)

@@ -37,8 +37,10 @@ class VehicleConfig:
     """``"ardupilot"`` (Copter modes, home is mission item 0) or ``"px4"``."""
     speedup: float = 1.0
     """Simulated seconds per clock second."""
-    loop_hz: float = 50.0
-    """Flight integration ticks per clock second in :meth:`Autopilot.run` while armed."""
+    loop_hz: float = 200.0
+    """Flight integration ticks per clock second in :meth:`Autopilot.run` while armed (and not
+    at rest): a drone's arrival is seen within one tick (5 ms), which at a speed-up of 500
+    is a flight's whole wall time otherwise lost to a 20 ms tick."""
     max_substep_s: float = 0.1
     """Longest simulated integration step (s)."""
     params: tuple[tuple[str, float], ...] = ()

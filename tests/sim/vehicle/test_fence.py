@@ -42,12 +42,15 @@ def fences(draw):
     random polygon, inside a square operating area, and sometimes an altitude limit."""
     excl = []
     for _ in range(draw(st.integers(1, 2))):
-        a, b = (np.array(draw(st.tuples(st.floats(-60, 60), st.floats(-60, 60)))) for _ in "ab")
+        mm = st.integers(-60_000, 60_000).map(lambda v: v / 1000.0)  # millimetres
+        a, b = (np.array(draw(st.tuples(mm, mm))) for _ in "ab")
         excl.append(buffer_segment(a, b, draw(st.floats(5.0, 40.0)), arc_vertices=6))
     if draw(st.booleans()):
         n = draw(st.integers(3, 12))
-        ang = np.sort(np.array(draw(st.lists(st.floats(0, 2 * np.pi), min_size=n, max_size=n))))
-        r = np.array(draw(st.lists(st.floats(5, 50), min_size=n, max_size=n)))
+        # whole hundredths of a radian, all different: no degenerate (subnormal) edges
+        turns = st.lists(st.integers(0, 628), min_size=n, max_size=n, unique=True)
+        ang = np.sort(np.array(draw(turns))) / 100.0
+        r = np.array(draw(st.lists(st.integers(50, 500), min_size=n, max_size=n))) / 10.0
         excl.append(np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1))
     incl = [draw(st.floats(90.0, 200.0)) * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)]
     max_alt = draw(st.one_of(st.none(), st.floats(20.0, 80.0)))
