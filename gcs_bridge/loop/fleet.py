@@ -12,9 +12,9 @@ them where to go (:meth:`MavlinkFleet.fly`):
   (a fence and a mission: both uploads, then both downloads back), the two vehicles' side
   by side (:func:`~gcs_bridge.mavlink.run_flows`).
 - ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
-  received after its mission was verified) is within the waypoint radius of its target
-  cell centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds, at least
-  ``min_wait_s``); with
+  received after the vehicle accepted the mission that was then verified: it flies it from
+  that ACK on) is within the waypoint radius of its target cell centre, or after a simulated
+  minute (``minute_s`` / ``speedup`` wall seconds, at least ``min_wait_s``); with
   ``realtime`` it ends a wall-clock minute (over ``speedup``) after the last one began.
   Where the drone is then is what it observes from: a fix within the waypoint radius of a
   cell centre counts as that centre, anything else as the exact fix; its pictures are
@@ -151,6 +151,12 @@ class MavlinkFleet:
             self._record(drone, fix)
         elif kind == "MISSION_ITEM_REACHED":
             drone.reached_seq = msg.seq
+        elif (
+            kind == "MISSION_ACK"
+            and msg.mission_type == mavlink.MAV_MISSION_TYPE_MISSION
+            and msg.type == mavlink.MAV_MISSION_ACCEPTED
+        ):
+            drone.mission_accepted_at = now
         elif kind == "MISSION_CURRENT":
             drone.current_seq = msg.seq
 
@@ -379,6 +385,7 @@ class MavlinkFleet:
             plans.append((items, MissionType.MISSION))
         if not drone.live:
             return cell is None
+        asked = self.clock()
         first = yield from verify_flows(self.station, drone.sysid, plans)
         for (items, kind), result in zip(plans, first, strict=True):
             ok = yield from self._verified(drone, items, kind, result)
@@ -389,7 +396,10 @@ class MavlinkFleet:
         if cell is not None:
             self.counters.missions_uploaded += 1
             drone.target = cell
-            drone.mission_ok_at = self.clock()
+            # its fixes count from the vehicle's acceptance of the mission now verified (it
+            # flies it from then on), or from now if that ACK was lost (the download settled it)
+            accepted = drone.mission_accepted_at
+            drone.mission_ok_at = accepted if accepted > asked else self.clock()
         return True
 
     def _verified(

@@ -82,7 +82,8 @@ class Drone:
     flavour: str = "ardupilot"
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)
     target: Position | None = None
-    mission_ok_at: float = 0.0
+    mission_ok_at: float = 0.0  # fixes received after this say where it flies its mission
+    mission_accepted_at: float = 0.0  # its last MISSION_ACK accepting a mission upload
     fix: Fix | None = None
     left: Point | None = None  # where the drone was at the last minute
     cell: Position | None = None  # the cell the planner last saw it in

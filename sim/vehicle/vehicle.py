@@ -39,8 +39,8 @@ class VehicleConfig:
     """Simulated seconds per clock second."""
     loop_hz: float = 200.0
     """Flight integration ticks per clock second in :meth:`Autopilot.run` while armed (and not
-    at rest): a drone's arrival is seen within one tick (5 ms), which at a speed-up of 500
-    is a flight's whole wall time otherwise lost to a 20 ms tick."""
+    at rest): a drone's arrival is sent within one tick, 5 ms (a minute's move takes 8-14 ms
+    of wall time at a speed-up of 500; at 50 Hz the arrival could wait 20 ms)."""
     max_substep_s: float = 0.1
     """Longest simulated integration step (s)."""
     params: tuple[tuple[str, float], ...] = ()
