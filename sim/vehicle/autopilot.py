@@ -27,7 +27,7 @@ import numpy as np
 from mission import FencePlan, LocalFrame, MissionItem, MissionType
 from mission.clock import Clock
 from sim.vehicle import commands, telemetry
-from sim.vehicle.avoidance import route
+from sim.vehicle.avoidance import Router
 from sim.vehicle.fence import BREACH_NONE, FenceGuard, FenceStatus, fence_polygons
 from sim.vehicle.kinematics import Limits, State, norm, step
 from sim.vehicle.link import VehicleLink, mavlink
@@ -51,8 +51,8 @@ def _same_goal(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 #: while a tick integrates, the link is read every this many sub-steps, so a transfer is
-#: answered within a few of them rather than after the tick's whole flight (at speed-up 200
-#: a 50 Hz tick is 40 sub-steps)
+#: answered within a few of them rather than after the tick's whole flight (at speed-up 500
+#: a 200 Hz tick is 25 sub-steps)
 POLL_SUBSTEPS = 4
 
 #: the largest roll and pitch shown (rad)
@@ -214,6 +214,7 @@ class Autopilot:
         excl, incl = fence_polygons(self.fence_plan, self.frame) if kinds & 4 else ([], [])
         max_alt = p["FENCE_ALT_MAX"] if kinds & 1 else None
         self.guard = FenceGuard(excl, incl, max_alt, stop_m=p["FENCE_MARGIN"] / 2)
+        self.router: Router | None = None  # built when first asked to route around this fence
         self.path_goal = None
 
     # -- one tick ----------------------------------------------------------------------------
@@ -273,6 +274,8 @@ class Autopilot:
         for kind, seq in self.nav.events:
             if kind == "reached":
                 self.link.send(mavlink.MAVLink_mission_item_reached_message(seq))
+                # where it is goes with it: the position stream is due now, then at its rate
+                self.streams.due_now(mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, self.clock.now())
             else:
                 self.link.send(telemetry.build(self, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT))
         self.nav.events.clear()
@@ -355,10 +358,9 @@ class Autopilot:
         ):
             return goal
         if self.path_goal is None or not _same_goal(self.path_goal, goal):
-            margin = self.params["FENCE_MARGIN"]
-            self.path = route(self.state.pos, goal, g.exclusions, g.inclusions, margin) or [
-                goal[:2]
-            ]
+            if self.router is None:
+                self.router = Router(g.exclusions, g.inclusions, self.params["FENCE_MARGIN"])
+            self.path = self.router.route(self.state.pos, goal) or [goal[:2]]
             self.path_goal = goal.copy()
         while len(self.path) > 1 and norm(self.state.pos[:2] - self.path[0]) < 0.5:
             self.path.pop(0)
