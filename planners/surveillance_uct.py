@@ -273,7 +273,7 @@ def summed_area(values: np.ndarray) -> tuple[np.ndarray, float]:
     rectangle's sum is four look-ups, exact in integers: the same however a sum is cut into
     rectangles, exactly 0 where the values are 0, equal for equal contents. The unit is
     the finest power of two at which the whole map's magnitudes fit ``int64``: each value
-    moves by at most half a unit (2**-49 for a 100 x 100 map of values in [0, 1])."""
+    moves by at most half a unit (2**-49 or 2**-48 for a 100 x 100 map of values in [0, 1])."""
     total = float(np.abs(values).sum(axis=(-2, -1)).max(initial=0.0))
     unit = 2.0 ** math.ceil(math.log2(max(total, 1.0) / _FIXED_RANGE))
     fixed = np.rint(values / unit).astype(np.int64)
