@@ -17,13 +17,16 @@ from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from tests.gcs_bridge.advisory.chromium import TABLET, needs_chromium, shot
 from tests.gcs_bridge.advisory.publisher import free_port
 from tests.gcs_bridge.bus.conftest import wait_until
-from tests.gcs_bridge.loop.conftest import RUN, SPEEDUP
+from tests.gcs_bridge.loop.conftest import RUN
 
 pytestmark = [pytest.mark.slow, needs_chromium]
 
 CREW = "crew1"
 #: long enough to outlast the test: it stops the run itself, after the second advised drop
 MINUTES = "40"
+# slow enough that the drop of minute 15 is still advised when the page clicks: at the
+# default speed-up (500) minutes 13-15 can pass in a fraction of a second
+SPEEDUP = "50"
 T_MIN = "document.getElementById('t-min').textContent"
 
 

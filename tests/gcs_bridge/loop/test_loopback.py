@@ -80,7 +80,9 @@ def test_tracks_hold_every_fix_and_the_tlogs_read_back_with_pymavlink(spawned):
     for sysid in (1, 2):
         mine = [r for r in rows if r["sysid"] == str(sysid)]
         minutes = [float(r["t_min"]) for r in mine]
-        assert minutes == sorted(minutes) and minutes[-1] > 16
+        # into the last minutes of the run (at the default speed-up a drone's fixes come a
+        # few a simulated minute, and the run's last one may have none of a drone's)
+        assert minutes == sorted(minutes) and minutes[-1] > 15
         tlog = str(out / f"vehicle-{sysid}.tlog")
         log = mavutil.mavlink_connection(tlog, dialect="ardupilotmega")
         kinds, sources, fixes = set(), set(), 0
