@@ -44,20 +44,15 @@ from typing import Any, TypeVar
 from gcs_bridge.loop.fanout import FanoutLink
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.state import MULTIROTORS, Counters, Drone, Fix, LoopConfig
+from gcs_bridge.loop.uploads import Uploads
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 from gcs_bridge.mavlink import (
     CommandConfig,
-    Flow,
     GroundStation,
     Message,
     StationConfig,
     TransferConfig,
-    VerifiedUpload,
-    run_flows,
-    verify_flow,
-    verify_flows,
 )
-from mission import MissionItem, MissionType, waypoint_mission
 from mission.wire import mavlink
 from sim.airspace import Position, distance_to_aoa_m, move, split_joint
 from sim.drops import AOA
@@ -108,6 +103,8 @@ class MavlinkFleet:
         self.drones: list[Drone] = []
         self.counters = Counters()
         self.events: list[str] = []
+        self.uploads = Uploads(self.station, self.where, config, self.counters, self.events,
+                               clock)
         self.fence_axes: tuple[AOA, ...] | None = None
         self.t = -1  # the minute being flown; -1 while taking off
         self.started = clock()
@@ -350,85 +347,14 @@ class MavlinkFleet:
     def _uploads(
         self, fence: tuple[AOA, ...] | None, cells: dict[int, Position]
     ) -> dict[int, bool]:
-        """The fence around ``fence``'s axes (None: unchanged) on every live vehicle, then the
-        mission to ``cells[drone.index]`` for the drones given one: each vehicle's uploads one
-        after the other, the vehicles' side by side. Whether each drone's mission was
+        """The fence around ``fence``'s axes (None: unchanged) and the missions to ``cells``
+        (:class:`~gcs_bridge.loop.uploads.Uploads`); whether each drone's mission was
         verified, by drone index."""
         items = None if fence is None else self.where.fence(fence).to_items()
-        drones = [d for d in self.drones if d.live and (items is not None or d.index in cells)]
-        flows = [self._drone_uploads(d, items, cells.get(d.index)) for d in drones]
-        results = run_flows(self.station, flows)
+        results = self.uploads.batch(self.drones, items, cells)
         if fence is not None:
             self.fence_axes = fence
-        return {d.index: ok for d, ok in zip(drones, results, strict=True)}
-
-    def _drone_uploads(
-        self, drone: Drone, fence: list[MissionItem] | None, cell: Position | None
-    ) -> Flow[bool]:
-        """One vehicle's fence (if given) and mission (if given); whether the mission was.
-
-        Both are uploaded before either is downloaded back (the fence first: it is in force
-        before the mission flies), so the drone flies the fence's download sooner; a plan
-        that did not verify is then retried on its own."""
-        plans: list[tuple[list[MissionItem], MissionType]] = []
-        if fence is not None:
-            plans.append((fence, MissionType.FENCE))
-        if cell is not None:
-            lat, lon, agl = self.where.geodetic(cell)  # type: ignore[arg-type]
-            items = waypoint_mission(
-                [(lat, lon, agl)],
-                flavour=drone.flavour,  # type: ignore[arg-type]
-                home=drone.home,
-                acceptance_radius_m=self.config.acceptance_radius_m,
-                hold_s=self.config.hold_s,
-            )
-            plans.append((items, MissionType.MISSION))
-        if not drone.live:
-            return cell is None
-        asked = self.clock()
-        first = yield from verify_flows(self.station, drone.sysid, plans)
-        for (items, kind), result in zip(plans, first, strict=True):
-            ok = yield from self._verified(drone, items, kind, result)
-            if kind == MissionType.FENCE:
-                self.counters.fences_uploaded += ok
-            elif not ok:
-                return False
-        if cell is not None:
-            self.counters.missions_uploaded += 1
-            drone.target = cell
-            # its fixes count from the vehicle's acceptance of the mission now verified (it
-            # flies it from then on), or from now if that ACK was lost (the download settled it)
-            accepted = drone.mission_accepted_at
-            drone.mission_ok_at = accepted if accepted > asked else self.clock()
-        return True
-
-    def _verified(
-        self, drone: Drone, items: list[MissionItem], kind: MissionType, first: VerifiedUpload
-    ) -> Flow[bool]:
-        """``first`` (a verified upload's result), retried; False (and the timeline told) if
-        every attempt failed."""
-        what = "mission" if kind == MissionType.MISSION else "fence"
-        attempts = self.config.upload_attempts
-        result = first
-        for attempt in range(1, attempts + 1):
-            if attempt > 1:
-                if not drone.live:
-                    return False
-                result = yield from verify_flow(self.station, drone.sysid, items, kind)
-            self.counters.transfer_retries += result.upload.retries + (
-                result.download.retries if result.download is not None else 0
-            )
-            if result.ok:
-                return True
-            self.events.append(
-                f"vehicle {drone.sysid} {what} upload failed ({result.describe()}), "
-                f"attempt {attempt}/{attempts}"
-            )
-            if attempt < attempts:
-                self.counters.upload_retries += 1
-        self.counters.upload_failures += 1
-        self.events.append(f"vehicle {drone.sysid} keeps its last {what}")
-        return False
+        return results
 
     # -- the Fleet protocol --------------------------------------------------------------------
     def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None:
