@@ -457,7 +457,8 @@ class MavlinkFleet:
         return out
 
     def take_events(self) -> list[str]:
-        out, self.events = self.events, []
+        out = list(self.events)
+        self.events.clear()  # the same list: the uploads append to it too
         return out
 
     def aircraft(self) -> list[dict[str, Any]]:
