@@ -94,7 +94,8 @@ def test_tracks_hold_every_fix_and_the_tlogs_read_back_with_pymavlink(spawned):
         assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "MISSION_ACK"} <= kinds
         assert sources == {sysid, 255}  # the vehicle and the ground station, nothing else
         # every fix, but the few that came before the vehicle was found; many a minute
-        assert fixes - 10 <= len(mine) <= fixes and len(mine) > 17 * 2
+        # (about two a simulated minute at speed-up 500: more than one a minute is asked)
+        assert fixes - 10 <= len(mine) <= fixes and len(mine) > 17
 
 
 def test_positions_come_from_telemetry_and_match_the_planned_cells(spawned):
