@@ -33,7 +33,7 @@ import numpy as np
 
 from planners._uct import add_node, backup, list_edges, select
 from planners.mcts import MCTSConfig, SearchInfo
-from sim.fire import _propagate_kernel
+from sim.fire import _bbox, _propagate_kernel
 from sim.pcg64 import binomial, drawing, integers, inverts, next_double
 from sim.scenario import Scenario
 
@@ -273,12 +273,45 @@ def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_f
 
 
 @numba.njit(cache=True, nogil=True)
+def _extents(off, n, kinds, out, col):
+    """min and max row and column offsets of each drop type's cells into ``out[:, col:]``."""
+    for kind in range(kinds):
+        for i in range(n[kind]):
+            out[kind, col] = min(out[kind, col], off[kind, i, 0])
+            out[kind, col + 1] = max(out[kind, col + 1], off[kind, i, 0])
+            out[kind, col + 2] = min(out[kind, col + 2], off[kind, i, 1])
+            out[kind, col + 3] = max(out[kind, col + 3], off[kind, i, 1])
+
+
+@numba.njit(cache=True, nogil=True)
+def _reach_box(box, drops, me, extent, ro, rows, cols):
+    """[r0, r1) x [c0, c1) holding everything RO minutes from a whole-grid start can touch:
+    the burning box (``box``) grown by RO (a fire spreads a cell a minute, and a minute
+    visits one cell around the box) and every cell of ``drops[:me + 1]`` (whose partial
+    cells are drawn for where the grid holds them), clipped to the grid. A box edge inside
+    the grid lies past every cell the roll-out reaches, so its cells are listed as on the
+    grid (an edge cell's product skips only neighbours that do not burn)."""
+    r0, r1, c0, c1 = rows, 0, cols, 0
+    if box[1] >= 0:
+        r0, r1 = box[0] - ro, box[1] + ro + 1
+        c0, c1 = box[2] - ro, box[3] + ro + 1
+    for x in range(me + 1):
+        row, col, kind = drops[x, 0], drops[x, 1], drops[x, 2]
+        r0, r1 = min(r0, row + extent[kind, 0]), max(r1, row + extent[kind, 1] + 1)
+        c0, c1 = min(c0, col + extent[kind, 2]), max(c1, col + extent[kind, 3] + 1)
+    r0, c0 = max(r0, 0), max(c0, 0)
+    return r0, max(min(r1, rows), r0), c0, max(min(c1, cols), c0)
+
+
+@numba.njit(cache=True, nogil=True)
 def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, ref_sum, full,
-            n_full, partial, n_partial, half, ints, p_partial, buf, state):
+            n_full, partial, n_partial, half, ints, p_partial, fire_box, extent, buf, state):
     """SuppressionModel.reward of the drop ``drops[n_comp + d]`` at step d in future j.
 
     ``drops`` holds the companions, then the path's d earlier drops, then this one; ``k`` is
-    the drop's index in the actions of depth d (its LDM reference sums)."""
+    the drop's index in the actions of depth d (its LDM reference sums). GDM's whole grid is
+    rolled out over :func:`_reach_box` only: the same cells listed in the same order, so the
+    same draws and the same sum (nothing outside it can burn)."""
     alpha, ro, gamma_full, gamma_partial = ints[0], ints[1], ints[3], ints[4]
     rows, cols = value.shape
     me = n_comp + d
@@ -289,9 +322,9 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
         return _put_out(d, j, drops, me, n_stamped, max(0, row - h), min(rows, row + h + 1),
                         max(0, col - h), min(cols, col + h + 1), fut_b, fut_f, full, n_full,
                         partial, n_partial, p_partial, gamma_full, gamma_partial, buf, state)
-    if reward_kind == 1:  # GDM: the whole grid
-        r0, r1, c0, c1 = 0, rows, 0, cols
-        o0, o1, o2, o3 = 0, rows, 0, cols
+    if reward_kind == 1:  # GDM: the whole grid, rolled out where anything can happen
+        r0, r1, c0, c1 = _reach_box(fire_box[d, j], drops, me, extent, ro, rows, cols)
+        o0, o1, o2, o3 = r0, r1, c0, c1
     else:
         h = half[kind]
         r0, r1 = max(0, row - h), min(rows, row + h + 1)
@@ -349,6 +382,14 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
     buf = np.empty((max(full.shape[1], partial.shape[1]), 2), np.int64)
     path = np.empty(depth + 1, np.int64)
     ids = np.arange(max(n_actions.max(), 1))  # a level's actions are its indices
+    fire_box = np.empty((n_levels, n_futures, 4), np.int64)  # each future's burning box
+    for d in range(n_levels):
+        for f in range(n_futures):
+            fire_box[d, f, 0], fire_box[d, f, 1], fire_box[d, f, 2], fire_box[d, f, 3] = \
+                _bbox(fut_b[d], f)
+    extent = np.zeros((n_types, 4), np.int64)  # each drop type's cells' offset box
+    _extents(full, n_full, n_types, extent, 0)
+    _extents(partial, n_partial, n_types, extent, 0)
     deepest = 0
     for _ in range(k):
         node, n_path, tail, j = 0, 0, 0.0, -1
@@ -378,7 +419,7 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
             drops[n_comp + level, 2] = kind
             reward = _reward(level, j, drops, n_comp, a, reward_kind, fut_b, fut_f, fut_i, q,
                              value, ref_sum, full, n_full, partial, n_partial, half, ints,
-                             p_partial, buf, state)
+                             p_partial, fire_box, extent, buf, state)
             if not in_tree:
                 tail += weight * reward
                 weight *= discount

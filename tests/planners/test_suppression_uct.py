@@ -16,6 +16,7 @@ from planners.suppression_uct import CompiledSearch, SearchTables, serves
 from sim.belief import Belief
 from sim.drops import Drop, drop_cells
 from sim.episode import View
+from sim.fire import FireState
 
 
 def _models(world, state, reward, companions=(), seed=11, depth=2, t=90, scenario=None,
@@ -62,6 +63,26 @@ def test_a_second_helicopters_search_stamps_the_first_drop_as_the_python_search_
     first = Drop(int(burning[0][0]), int(burning[0][1]), 1)  # a line drop on the fire
     expected, got, ref_rng, rng = _both(world, state, "ldm", companions=(first,))
     _same(expected, got, ref_rng, rng)
+
+
+def test_gdm_with_a_companion_far_from_the_fire_draws_its_partial_cells_alike(grown_fire):
+    # GDM rolls out only the box the fire can reach, grown to hold every drop's cells: a
+    # companion in the far corner still has its partial cells drawn for, as on the grid
+    world, state = grown_fire
+    far = Drop(1, 1, 1)
+    assert not state.burning[:12, :12].any()
+    _same(*_both(world, state, "gdm", companions=(far,)))
+
+
+def test_gdm_on_a_fire_against_the_grids_edge_is_searched_alike(grown_fire):
+    # the fire moved into the grid's corner: the rolled-out box meets the grid's edges there
+    world, state = grown_fire
+    rows, cols = np.nonzero(state.burning)
+    shift = (-int(rows.min()), -int(cols.min()))
+    moved = FireState(*(np.roll(a, shift, axis=(0, 1)) for a in
+                        (state.burning, state.fuel, state.ignited)))
+    assert moved.burning[0].any() and moved.burning[:, 0].any()
+    _same(*_both(world, moved, "gdm"))
 
 
 def test_one_future_and_a_deeper_search_are_searched_alike(grown_fire):
