@@ -6,7 +6,7 @@ readable definition; this is the same search, iteration for iteration and draw f
 generator ends in the same state), for the three rewards. The tree's parallel arrays,
 selection, expansion, roll-out, backup and every step's reward (the window crop, the stamps
 of earlier drops with their partial cells sampled, the suppression maps, the RO-minute roll
-of :func:`sim.fire._propagate_kernel`, the sums) run in one compiled call per chunk of
+of :func:`sim.fire_bits.roll`, the sums) run in one compiled call per chunk of
 iterations instead of Python per step. The model enters as the arrays it built once per
 decision (:meth:`SearchTables.of`): its sampled futures of each drop, its action lists, the
 drop types' cells and reaches, and for LDM the reference grid's sum over each candidate
@@ -33,7 +33,8 @@ import numpy as np
 
 from planners._uct import add_node, backup, list_edges, select
 from planners.mcts import MCTSConfig, SearchInfo
-from sim.fire import _bbox, _propagate_kernel
+from sim.fire import _bbox
+from sim.fire_bits import roll
 from sim.pcg64 import binomial, drawing, integers, inverts, next_double
 from sim.scenario import Scenario
 
@@ -358,8 +359,8 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
                       delta, beta, m, p_partial, gamma_full, gamma_partial, buf)
     _suppress(drops, me, me + 1, full, n_full, partial, n_partial, o0, o1, o2, o3, delta, beta,
               n_maps - 1, p_partial, gamma_full, gamma_partial, buf)
-    out, _, _ = _propagate_kernel(maps_b, maps_f, maps_i, q[:, o0:o1, o2:o3], alpha, delta,
-                                  beta, True, ro, state)
+    out, _, _ = roll(maps_b, maps_f, maps_i, q[:, o0:o1, o2:o3], alpha, delta, beta, True, ro,
+                     state)
     suppressed = _value_sum(value, out, n_maps - 1, r0, r1, c0, c1, o0, o2)
     if reward_kind == 1:
         return -suppressed

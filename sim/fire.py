@@ -16,7 +16,9 @@ cells with their chance of burning next minute) and a random half (:func:`_apply
 burns iff its uniform u[c] < its chance). :func:`step` draws all the uniforms of all maps
 with one ``rng.random(n)`` outside the compiled code (handing a Generator to numba costs
 about 7 us a call); :func:`propagate` draws them one by one inside it through the generator's
-PCG64 state, in the same order, so both give the same result for the same generator.
+PCG64 state, in the same order, so both give the same result for the same generator. Its
+kernel (:func:`sim.fire_bits.roll`) holds the maps as rows of bits and visits only the fire's
+front, listing the same cells with the same chances.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ import numba
 import numpy as np
 
 from sim._allocator import keep_freed_memory
-from sim.pcg64 import drawing, next_double
+from sim.fire_bits import roll
+from sim.pcg64 import drawing
 
 __all__ = ["FireState", "Suppression", "propagate", "step"]
 
@@ -347,31 +350,8 @@ def propagate(
     """
     single, burning, fuel, ignited, delta, beta = _batched(state, q, suppression)
     with drawing(rng) as draws:
-        out_b, out_f, out_i = _propagate_kernel(
+        out_b, out_f, out_i = roll(
             burning, fuel, ignited, q, int(alpha), delta, beta, suppression is not None, steps,
             draws,
         )
     return _unbatched(single, out_b, out_f, out_i)
-
-
-@numba.njit(cache=True, nogil=True)
-def _propagate_kernel(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
-    nmaps, rows, cols = burning.shape
-    cells = np.empty((rows * cols, 3), np.int32)
-    probs = np.empty(rows * cols)
-    u = np.empty(rows * cols)
-    b, f, ig = burning.copy(), fuel.copy(), ignited.copy()
-    for s in range(steps):
-        out_b, out_f, out_i = b.copy(), f.copy(), ig.copy()
-        first = has_delta and s == 0
-        for m in range(nmaps):  # map after map: the draws of step()'s single list
-            rmin, rmax, cmin, cmax = _bbox(b, m)
-            n = _prepare_map(b, f, q, _NO_WIND, False, alpha, delta, first, out_b, out_f, m,
-                             cells, probs, 0, rmin, rmax, cmin, cmax)
-            for c in range(n):
-                u[c] = next_double(rng_state)
-            _apply(n, cells, probs, u, out_b, out_i)
-        if first:
-            _remove_fuel(out_f, beta)
-        b, f, ig = out_b, out_f, out_i
-    return b, f, ig

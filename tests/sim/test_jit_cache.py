@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sim import _jit_cache
-from sim.fire import _propagate_kernel
+from sim.fire_bits import roll
 
 
 def _tree(root: Path, files: dict[str, str]) -> None:
@@ -47,7 +47,7 @@ def test_a_change_to_a_module_without_kernels_keeps_the_cache(sources):
 def test_the_kernels_are_cached_under_this_versions_folder():
     if os.environ.get("NUMBA_CACHE_DIR") != str(_jit_cache.cache_dir()):
         pytest.skip("NUMBA_CACHE_DIR was chosen by the user")
-    path = Path(_propagate_kernel._cache._cache_path)
+    path = Path(roll._cache._cache_path)
     assert path.is_relative_to(_jit_cache.cache_dir())
 
 
