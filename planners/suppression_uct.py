@@ -12,7 +12,9 @@ decision (:meth:`SearchTables.of`): its sampled futures of each drop, its action
 drop types' cells and reaches, and for LDM the reference grid's sum over each candidate
 drop's window (taken by numpy, as the Python step takes it, so every reward is the same
 float). The resources are whole numbers, so the sums over ``resources * burning`` are exact
-in any order (checked when the tables are built). Random choices draw through
+in any order (checked when the tables are built). GDM's whole-grid reward is rolled out
+over the box its fire and drops can reach in RO minutes (:func:`_reach_box`): the cells
+outside never burn and draw nothing. Random choices draw through
 :mod:`sim.pcg64` (``rng.integers``, ``rng.random``, ``rng.binomial``), in the Python search's
 order.
 

@@ -27,26 +27,15 @@ _B63 = np.uint64(63)
 
 
 @numba.njit(cache=True, nogil=True)
-def _pack(cells, bits, m):
-    """Set the bits of map ``m`` (padded) from the (rows, cols) bool map ``cells``."""
-    rows, cols = cells.shape
+def _pack(values, bits, m):
+    """Set the bits of map ``m`` (padded) where the (rows, cols) map ``values`` is > 0 (a
+    bool map's True cells, a fuel map's cells with fuel)."""
+    rows, cols = values.shape
     for i in range(rows):
         for w in range((cols + 63) >> 6):
             word = np.uint64(0)
             for k in range(min(64, cols - (w << 6))):
-                word |= np.uint64(cells[i, (w << 6) + k]) << np.uint64(k)
-            bits[m, i + 1, w + 1] = word
-
-
-@numba.njit(cache=True, nogil=True)
-def _pack_fuelled(fuel, bits, m):
-    """Set the bits of map ``m`` (padded) where ``fuel[m]`` > 0."""
-    rows, cols = fuel.shape[1], fuel.shape[2]
-    for i in range(rows):
-        for w in range((cols + 63) >> 6):
-            word = np.uint64(0)
-            for k in range(min(64, cols - (w << 6))):
-                word |= np.uint64(fuel[m, i, (w << 6) + k] > 0) << np.uint64(k)
+                word |= np.uint64(values[i, (w << 6) + k] > 0) << np.uint64(k)
             bits[m, i + 1, w + 1] = word
 
 
@@ -176,7 +165,7 @@ def roll(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_st
     f, ig = fuel.copy(), ignited.copy()
     for m in range(nmaps):
         _pack(burning[m], burn, m)
-        _pack_fuelled(f, alive, m)
+        _pack(f[m], alive, m)
     soft = np.zeros((delta.shape[0] if has_delta else 1, rows + 2, nw + 2), np.uint64)
     if has_delta:
         for k in range(delta.shape[0]):
@@ -205,7 +194,7 @@ def roll(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_st
                 for i in range(rows):
                     for j in range(cols):
                         f[m, i, j] = max(f[m, i, j] - beta[bm, i, j], 0)
-                _pack_fuelled(f, alive, m)
+                _pack(f[m], alive, m)
         burn, nxt = nxt, burn
     out = np.empty((nmaps, rows, cols), np.bool_)
     for m in range(nmaps):
