@@ -13,8 +13,10 @@ experiments and the files.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -24,6 +26,21 @@ T = TypeVar("T")
 
 #: --quick: a preset that finishes in a few minutes on two cores (explicit flags win)
 QUICK = {"runs": 2, "minutes": 60, "iterations": 50}
+
+
+@contextlib.contextmanager
+def _terminable() -> Iterator[None]:
+    """SIGTERM stops the sweep as Ctrl-C does (the episodes appended so far are kept and its
+    sweeps.jsonl line says so), instead of ending the process where it stands."""
+
+    def stop(signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _listed(parse: Callable[[str], T], what: str) -> Callable[[str], list[T]]:
@@ -127,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
     from planners.experiments.store import StoreError
 
     if args.experiment == "sensitivity":
-        return _sensitivity(args)
+        with _terminable():
+            return _sensitivity(args)
     if args.param is not None or args.values is not None or args.joint:
         raise CliError("--param, --values and --joint belong to `experiment sensitivity`")
     exp = EXPERIMENTS[args.experiment]
@@ -145,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
     backend = _backend(args)
     started = time.perf_counter()
     try:
-        report = run_sweep(specs, out, backend, progress=not args.no_progress)
+        with _terminable():
+            report = run_sweep(specs, out, backend, progress=not args.no_progress)
     except StoreError as exc:
         raise CliError(str(exc)) from exc
     written = write_report(out, args.experiment)

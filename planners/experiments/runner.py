@@ -40,7 +40,7 @@ from rich.progress import (
 
 from planners.experiments.episode import EpisodeOutcome, run_spec
 from planners.experiments.spec import EpisodeSpec
-from planners.experiments.store import SweepStore
+from planners.experiments.store import StoreError, SweepStore
 
 __all__ = [
     "Backend",
@@ -190,38 +190,62 @@ def run_sweep(
     fn: EpisodeFn = run_spec,
     console: Console | None = None,
 ) -> SweepReport:
-    """Run the episodes of ``specs`` not yet in ``out``/results.csv, appending each at once."""
+    """Run the episodes of ``specs`` not yet in ``out``/results.csv, appending each at once.
+
+    Every invocation leaves a line in ``out``/sweeps.jsonl, one stopped by Ctrl-C, a signal
+    or an error too (``stopped`` says why, ``ran`` counts the episodes it appended)."""
     backend = backend or Serial()
     started = time.perf_counter()
-    with SweepStore(Path(out)) as store:
-        store.check_compatible(specs)
-        pending = store.pending(specs)
-        columns = (
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("episodes"),
-            TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
-        )
-        bar = Progress(*columns, console=console or Console(stderr=True), disable=not progress)
-        with bar:
-            name = specs[0].experiment if specs else "sweep"
-            task = bar.add_task(f"{name} x{backend.workers}", total=len(pending))
-            for outcome in backend.map_unordered(fn, pending):
-                store.append(outcome)
-                bar.advance(task)
-    report = SweepReport(
-        total=len(specs),
-        skipped=len(specs) - len(pending),
-        ran=len(pending),
-        wall_s=time.perf_counter() - started,
-        workers=backend.workers,
-    )
     overrides = dict(specs[0].overrides) if specs else {}
-    _log_session(Path(out), report, type(backend).__name__, overrides)
-    return report
+    pending: list[EpisodeSpec] = []
+    ran = 0
+
+    def report() -> SweepReport:
+        return SweepReport(
+            total=len(specs),
+            skipped=len(specs) - len(pending),
+            ran=ran,
+            wall_s=time.perf_counter() - started,
+            workers=backend.workers,
+        )
+
+    try:
+        with SweepStore(Path(out)) as store:
+            store.check_compatible(specs)
+            pending = store.pending(specs)
+            columns = (
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("episodes"),
+                TimeElapsedColumn(),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+            )
+            bar = Progress(*columns, console=console or Console(stderr=True),
+                           disable=not progress)  # fmt: skip
+            with bar:
+                name = specs[0].experiment if specs else "sweep"
+                task = bar.add_task(f"{name} x{backend.workers}", total=len(pending))
+                for outcome in backend.map_unordered(fn, pending):
+                    store.append(outcome)
+                    ran += 1
+                    bar.advance(task)
+    except StoreError:
+        raise  # refused before anything ran (another sweep's lock, another grid)
+    except BaseException as exc:
+        _log_session(Path(out), report(), type(backend).__name__, overrides, _why(exc))
+        raise
+    done = report()
+    _log_session(Path(out), done, type(backend).__name__, overrides)
+    return done
+
+
+def _why(exc: BaseException) -> str:
+    """What stopped a sweep, for its sweeps.jsonl line."""
+    if isinstance(exc, KeyboardInterrupt):
+        return f"interrupted ({exc.args[0]})" if exc.args else "interrupted"
+    return f"failed: {type(exc).__name__}: {exc}"
 
 
 def _code_version() -> dict[str, Any]:
@@ -252,16 +276,21 @@ def _code_version() -> dict[str, Any]:
 
 
 def _log_session(
-    out: Path, report: SweepReport, backend: str, overrides: dict[str, Any]
+    out: Path,
+    report: SweepReport,
+    backend: str,
+    overrides: dict[str, Any],
+    stopped: str | None = None,
 ) -> None:
     """Append one line per invocation to sweeps.jsonl: what ran, how long, on which code,
-    with which ``--set`` overrides."""
+    with which ``--set`` overrides, and (``stopped``) why it ended before the grid did."""
     line = {
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
         "backend": backend,
         **asdict(report),
         "overrides": overrides,
         "code": _code_version(),
+        **({"stopped": stopped} if stopped is not None else {}),
     }
     with (out / "sweeps.jsonl").open("a") as f:
         f.write(json.dumps(line) + "\n")

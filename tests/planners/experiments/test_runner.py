@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -150,3 +151,60 @@ def test_a_second_sweep_into_a_folder_being_written_is_refused(tmp_path: Path) -
         assert results(out) == []
     with SweepStore(out):  # released on close
         pass
+
+
+def _last_session(out: Path) -> dict:
+    return json.loads((out / "sweeps.jsonl").read_text().splitlines()[-1])
+
+
+def test_a_sweep_stopped_midway_still_leaves_its_sweeps_jsonl_line(tmp_path: Path) -> None:
+    out = tmp_path / "stopped"
+    specs = tiny_grid()
+    calls = []
+
+    def fn(spec):
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        calls.append(spec)
+        return run_spec(spec)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(specs, out, Serial(), progress=False, fn=fn)
+    session = _last_session(out)
+    assert (session["ran"], session["total"], session["stopped"]) == (3, len(specs), "interrupted")
+    assert len(results(out)) == 3
+
+
+def test_a_sweep_that_fails_says_why_in_its_sweeps_jsonl_line(tmp_path: Path) -> None:
+    out = tmp_path / "failed"
+
+    def fn(spec):
+        raise RuntimeError("no fuel map")
+
+    with pytest.raises(RuntimeError):
+        run_sweep(tiny_grid(), out, Serial(), progress=False, fn=fn)
+    session = _last_session(out)
+    assert (session["ran"], session["stopped"]) == (0, "failed: RuntimeError: no fuel map")
+
+
+def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_the_line_says_so(tmp_path: Path) -> None:
+    out = tmp_path / "terminated"
+    proc = subprocess.Popen(
+        _sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline:
+            path = out / RESULTS
+            if path.exists() and path.read_bytes().count(b"\n") >= 3:  # header + 2 rows
+                break
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130
+    assert "interrupted" in err and "Traceback" not in err
+    session = _last_session(out)
+    assert session["stopped"] == "interrupted (SIGTERM)"
+    assert 2 <= session["ran"] == len(results(out)) < 24
