@@ -112,18 +112,23 @@ def _sweep_command(out: Path) -> list[str]:
     ]
 
 
+def _wait_for_rows(out: Path, rows: int, timeout_s: float = 60.0) -> None:
+    """Until a sweep writing ``out`` has appended ``rows`` results rows (or the timeout)."""
+    deadline = time.monotonic() + timeout_s
+    path = out / RESULTS
+    while time.monotonic() < deadline:
+        if path.exists() and path.read_bytes().count(b"\n") >= rows + 1:  # and the header
+            return
+        time.sleep(0.01)
+
+
 def test_a_sweep_killed_midway_resumes_without_duplicates_or_gaps(tmp_path: Path) -> None:
     out = tmp_path / "killed"
     proc = subprocess.Popen(
         _sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
-    deadline = time.monotonic() + 60
     try:
-        while time.monotonic() < deadline:
-            path = out / RESULTS
-            if path.exists() and path.read_bytes().count(b"\n") >= 5:  # header + 4 rows
-                break
-            time.sleep(0.01)
+        _wait_for_rows(out, 4)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
@@ -192,13 +197,8 @@ def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_the_line_says_so(tmp_path: Pat
     proc = subprocess.Popen(
         _sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.monotonic() + 60
     try:
-        while time.monotonic() < deadline:
-            path = out / RESULTS
-            if path.exists() and path.read_bytes().count(b"\n") >= 3:  # header + 2 rows
-                break
-            time.sleep(0.01)
+        _wait_for_rows(out, 2)
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=30)
     finally:
