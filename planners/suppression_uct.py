@@ -276,14 +276,15 @@ def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_f
 
 
 @numba.njit(cache=True, nogil=True)
-def _extents(off, n, kinds, out, col):
-    """min and max row and column offsets of each drop type's cells into ``out[:, col:]``."""
+def _extents(off, n, kinds, out):
+    """Widen ``out[kind]`` (min row, max row, min column, max column offset) to each drop
+    type's cells ``off[kind, :n[kind]]``."""
     for kind in range(kinds):
         for i in range(n[kind]):
-            out[kind, col] = min(out[kind, col], off[kind, i, 0])
-            out[kind, col + 1] = max(out[kind, col + 1], off[kind, i, 0])
-            out[kind, col + 2] = min(out[kind, col + 2], off[kind, i, 1])
-            out[kind, col + 3] = max(out[kind, col + 3], off[kind, i, 1])
+            out[kind, 0] = min(out[kind, 0], off[kind, i, 0])
+            out[kind, 1] = max(out[kind, 1], off[kind, i, 0])
+            out[kind, 2] = min(out[kind, 2], off[kind, i, 1])
+            out[kind, 3] = max(out[kind, 3], off[kind, i, 1])
 
 
 @numba.njit(cache=True, nogil=True)
@@ -391,8 +392,8 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
             fire_box[d, f, 0], fire_box[d, f, 1], fire_box[d, f, 2], fire_box[d, f, 3] = \
                 _bbox(fut_b[d], f)
     extent = np.zeros((n_types, 4), np.int64)  # each drop type's cells' offset box
-    _extents(full, n_full, n_types, extent, 0)
-    _extents(partial, n_partial, n_types, extent, 0)
+    _extents(full, n_full, n_types, extent)
+    _extents(partial, n_partial, n_types, extent)
     deepest = 0
     for _ in range(k):
         node, n_path, tail, j = 0, 0, 0.0, -1

@@ -2,7 +2,8 @@
 
 :func:`roll` is :func:`sim.fire.propagate`'s kernel (the planners' roll-outs): the same cells
 listed in the same order with the same chances as ``steps`` calls of :func:`sim.fire.step`,
-so the same draws and the same result (tests/sim/test_fire_propagate.py). What differs is
+so the same draws and the same result (tests/sim/test_fire_bits.py, test_fire_propagate.py:
+any width, batch and suppression against the step). What differs is
 how the cells are found. The burning cells and the cells with fuel are bit masks, 64 cells
 to a word, each map padded by a zero row above and below and a zero word left and right;
 a row's cells that can ignite (no fire, fuel, a burning neighbour) are three words OR'd
