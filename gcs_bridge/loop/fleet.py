@@ -103,8 +103,8 @@ class MavlinkFleet:
         self.drones: list[Drone] = []
         self.counters = Counters()
         self.events: list[str] = []
-        self.uploads = Uploads(self.station, self.where, config, self.counters, self.events,
-                               clock)
+        self.uploads = Uploads(self.station, self.where, config, self.counters,
+                               lambda line: self.events.append(line), clock)
         self.fence_axes: tuple[AOA, ...] | None = None
         self.t = -1  # the minute being flown; -1 while taking off
         self.started = clock()
@@ -457,8 +457,7 @@ class MavlinkFleet:
         return out
 
     def take_events(self) -> list[str]:
-        out = list(self.events)
-        self.events.clear()  # the same list: the uploads append to it too
+        out, self.events = self.events, []
         return out
 
     def aircraft(self) -> list[dict[str, Any]]:

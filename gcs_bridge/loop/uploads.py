@@ -30,7 +30,8 @@ __all__ = ["Uploads"]
 
 
 class Uploads:
-    """Verified uploads through ``station``, counted in ``counters``, told in ``events``."""
+    """Verified uploads through ``station``, counted in ``counters``, told to ``tell`` (a
+    line for the timeline)."""
 
     def __init__(
         self,
@@ -38,14 +39,14 @@ class Uploads:
         where: AirspaceMap,
         config: LoopConfig,
         counters: Counters,
-        events: list[str],
+        tell: Callable[[str], None],
         clock: Callable[[], float],
     ) -> None:
         self.station = station
         self.where = where
         self.config = config
         self.counters = counters
-        self.events = events
+        self.tell = tell
         self.clock = clock
 
     def batch(
@@ -114,12 +115,12 @@ class Uploads:
             )
             if result.ok:
                 return True
-            self.events.append(
+            self.tell(
                 f"vehicle {drone.sysid} {what} upload failed ({result.describe()}), "
                 f"attempt {attempt}/{attempts}"
             )
             if attempt < attempts:
                 self.counters.upload_retries += 1
         self.counters.upload_failures += 1
-        self.events.append(f"vehicle {drone.sysid} keeps its last {what}")
+        self.tell(f"vehicle {drone.sysid} keeps its last {what}")
         return False
