@@ -78,6 +78,8 @@ class SearchTables:
     n_partial: np.ndarray  # (kinds,)
     half: np.ndarray  # (kinds,) L's half-width per drop type
     companions: np.ndarray  # (n, 3) row, col, kind of the drops already chosen this minute
+    fire_box: np.ndarray  # (depth, futures, 4) each future's burning box (sim.fire._bbox)
+    extent: np.ndarray  # (kinds, 4) min/max row, min/max column offset of a type's cells (and 0)
     ints: np.ndarray  # alpha, rollout_depth, n_types, gamma_full, gamma_partial
     p_partial: float
 
@@ -113,9 +115,16 @@ class SearchTables:
         spec = sc.suppression
         comp = np.array([(x.row, x.col, x.kind) for x in model.companions],
                         np.int64).reshape(-1, 3)
+        fut_b = np.stack([f.burning for f in model.futures])
+        fire_box = np.array([[_bbox(fut_b[d], j) for j in range(fut_b.shape[1])]
+                             for d in range(depth)], np.int64).reshape(depth, -1, 4)
+        extent = np.zeros((n_types, 4), np.int64)
+        for k, s in enumerate(specs):
+            cells = np.concatenate([np.zeros((1, 2), np.int64), s.full, s.partial]).astype(np.int64)
+            extent[k] = cells[:, 0].min(), cells[:, 0].max(), cells[:, 1].min(), cells[:, 1].max()
         return cls(
             reward=_REWARD[cfg.reward],
-            fut_b=np.stack([f.burning for f in model.futures]),
+            fut_b=fut_b,
             fut_f=np.stack([f.fuel for f in model.futures]),
             fut_i=np.stack([f.ignited for f in model.futures]),
             q=np.ascontiguousarray(model.q, np.float64),
@@ -129,6 +138,8 @@ class SearchTables:
             n_partial=np.array([len(s.partial) for s in specs], np.int64),
             half=np.array([model.half_width(k) for k in range(n_types)], np.int64),
             companions=comp,
+            fire_box=fire_box,
+            extent=extent,
             ints=np.array([model.alpha, cfg.rollout_depth, n_types, spec.gamma_full,
                            spec.gamma_partial], np.int64),
             p_partial=float(spec.p_partial),
@@ -160,8 +171,8 @@ class CompiledSearch:
             deepest = _run(
                 k, self.nodes, self.edge_i, self.edge_f, self.counts, t.reward, t.fut_b,
                 t.fut_f, t.fut_i, t.q, t.value, t.actions, t.n_actions, t.ref_sum, t.full,
-                t.n_full, t.partial, t.n_partial, t.half, t.companions, t.ints, t.p_partial,
-                cfg.depth, cfg.discount, cfg.exploration, draws,
+                t.n_full, t.partial, t.n_partial, t.half, t.companions, t.fire_box, t.extent,
+                t.ints, t.p_partial, cfg.depth, cfg.discount, cfg.exploration, draws,
             )
         self.iterations += k
         self.deepest = max(self.deepest, int(deepest))
@@ -276,18 +287,6 @@ def _put_out(d, j, drops, me, n_stamped, r0, r1, c0, c1, fut_b, fut_f, full, n_f
 
 
 @numba.njit(cache=True, nogil=True)
-def _extents(off, n, kinds, out):
-    """Widen ``out[kind]`` (min row, max row, min column, max column offset) to each drop
-    type's cells ``off[kind, :n[kind]]``."""
-    for kind in range(kinds):
-        for i in range(n[kind]):
-            out[kind, 0] = min(out[kind, 0], off[kind, i, 0])
-            out[kind, 1] = max(out[kind, 1], off[kind, i, 0])
-            out[kind, 2] = min(out[kind, 2], off[kind, i, 1])
-            out[kind, 3] = max(out[kind, 3], off[kind, i, 1])
-
-
-@numba.njit(cache=True, nogil=True)
 def _reach_box(box, drops, me, extent, ro, rows, cols):
     """[r0, r1) x [c0, c1) holding everything RO minutes from a whole-grid start can touch:
     the burning box (``box``) grown by RO (a fire spreads a cell a minute, and a minute
@@ -374,8 +373,8 @@ def _reward(d, j, drops, n_comp, k, reward_kind, fut_b, fut_f, fut_i, q, value, 
 
 @numba.njit(cache=True, nogil=True)
 def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, value, actions,
-         n_actions, ref_sum, full, n_full, partial, n_partial, half, companions, ints,
-         p_partial, depth, discount, exploration, state):
+         n_actions, ref_sum, full, n_full, partial, n_partial, half, companions, fire_box,
+         extent, ints, p_partial, depth, discount, exploration, state):
     """k iterations of MCTS._simulate, open loop; returns the deepest node depth reached."""
     n_types, cols = ints[2], value.shape[1]
     n_futures = fut_b.shape[1]
@@ -386,14 +385,6 @@ def _run(k, nodes, edge_i, edge_f, counts, reward_kind, fut_b, fut_f, fut_i, q, 
     buf = np.empty((max(full.shape[1], partial.shape[1]), 2), np.int64)
     path = np.empty(depth + 1, np.int64)
     ids = np.arange(max(n_actions.max(), 1))  # a level's actions are its indices
-    fire_box = np.empty((n_levels, n_futures, 4), np.int64)  # each future's burning box
-    for d in range(n_levels):
-        for f in range(n_futures):
-            fire_box[d, f, 0], fire_box[d, f, 1], fire_box[d, f, 2], fire_box[d, f, 3] = \
-                _bbox(fut_b[d], f)
-    extent = np.zeros((n_types, 4), np.int64)  # each drop type's cells' offset box
-    _extents(full, n_full, n_types, extent)
-    _extents(partial, n_partial, n_types, extent)
     deepest = 0
     for _ in range(k):
         node, n_path, tail, j = 0, 0, 0.0, -1
