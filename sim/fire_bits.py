@@ -60,12 +60,10 @@ def _has(bits, m, pi, j):
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _flip(bits, m, i, j, on):
-    """Set (``on``) or clear column j of grid row i of map m."""
+    """Set (``on``) or clear column j of grid row i of map m, without a branch (whether a
+    cell burns is a coin toss, as good as random to the branch predictor)."""
     w, b = 1 + (j >> 6), _ONE << np.uint64(j & 63)
-    if on:
-        bits[m, i + 1, w] |= b
-    else:
-        bits[m, i + 1, w] &= ~b
+    bits[m, i + 1, w] = (bits[m, i + 1, w] & ~b) | (b * np.uint64(on))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -182,12 +180,11 @@ def roll(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_st
                     nxt[m, pi, w] = burn[m, pi, w] & alive[m, pi, w]  # no fuel: out
             n = _list_map(burn, alive, soft, q, delta, first, m, db, rows, nw, cells, probs,
                           nxt)
-            for c in range(n):  # without a branch: whether a cell burns is a coin toss
+            for c in range(n):
                 i, j = cells[c, 0], cells[c, 1]
-                burns = np.uint64(next_double(rng_state) < probs[c])
-                w, b = 1 + (j >> 6), _ONE << np.uint64(j & 63)
-                nxt[m, i + 1, w] = (nxt[m, i + 1, w] & ~b) | (b * burns)
-                ig[m, i, j] = ig[m, i, j] | (burns != 0)
+                burns = next_double(rng_state) < probs[c]
+                _flip(nxt, m, i, j, burns)
+                ig[m, i, j] = ig[m, i, j] | burns
             _burn_fuel(burn, alive, f, alpha, m, nw)
         if first:  # the drop's fuel removed, floored at 0, on every map
             for m in range(nmaps):
