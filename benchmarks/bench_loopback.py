@@ -9,11 +9,14 @@ times the direct run.
 Both are timed warm: a direct warm-up run first (``WARM_UP_MIN`` minutes, past the first
 drop, so that the surveillance and the suppression searches are compiled), then direct and
 loop runs alternate, ``rounds`` of each; the figure is the median loop run against the
-median direct run. The extras say where the difference goes: the time spent waiting for
-the drones to reach their cells, in verified mission and fence uploads (both vehicles' at
-once), in taking off, deciding (while the ground station pumps; the direct run's deciding
-beside it) and the rest of the run; the CPU seconds of the run's own process (both runs)
-and of the vehicle processes; the MAVLink counters and the machine's load average.
+median direct run. The extras say where the difference goes: taking off, deciding while
+the drones fly (the planner in a worker thread on the expected arrival, the uploads and
+the flight beside it: ``arriving_s``, of which ``uploads_s`` finishing the uploads and
+``waiting_for_the_drones_s`` the lockstep wait, all inside ``deciding_while_flying_s``),
+deciding again after an unexpected arrival (``deciding_again_s``), the direct run's
+deciding beside them, and the rest of the run; the CPU seconds of the run's own process
+(both runs) and of the vehicle processes; the MAVLink counters and the machine's load
+average.
 ``--quick``: 30 minutes, one round.
 """
 
@@ -36,18 +39,24 @@ from planners import make_controller
 from sim.episode import Controller, Decision, View
 from sim.scenario import load_case
 
-#: the fleet's steps that take wall time, and what they are called in the results
+#: the fleet's steps that take wall time, and what they are called in the results: one
+#: after the other (their sum and the rest make the wall time), then those inside them
 PARTS = {
     "start": "take_off_s",
+    "arrive_while": "deciding_while_flying_s",
+    "think": "deciding_again_s",
+}
+INSIDE = {
+    "arrive": "arriving_s",
+    "_settle": "uploads_s",
     "_lockstep": "waiting_for_the_drones_s",
-    "_uploads": "uploads_s",
-    "while_pumping": "deciding_s",
 }
 
 
 def _timed(spent: Counter[str]) -> Callable[[], None]:
     """Wrap the fleet's steps to add their wall time to ``spent``; returns the undo."""
-    saved = {name: getattr(MavlinkFleet, name) for name in PARTS}
+    names = {**PARTS, **INSIDE}
+    saved = {name: getattr(MavlinkFleet, name) for name in names}
 
     def wrap(name: str, f: Callable[..., Any]) -> Callable[..., Any]:
         def timed(*args: Any, **kwargs: Any) -> Any:
@@ -55,7 +64,7 @@ def _timed(spent: Counter[str]) -> Callable[[], None]:
             try:
                 return f(*args, **kwargs)
             finally:
-                spent[PARTS[name]] += time.perf_counter() - start
+                spent[names[name]] += time.perf_counter() - start
 
         return timed
 
@@ -116,7 +125,7 @@ def _children_cpu() -> float:
 def _per_run(spent: Counter[str], runs: int) -> dict[str, float]:
     """Each part's mean over the runs, and what the parts leave of the wall time."""
     out = {k: round(v / runs, 3) for k, v in spent.items() if k != "wall_s"}
-    parts = sum(spent[k] for k in set(PARTS.values()))  # deciding_s: both runs
+    parts = sum(spent[k] for k in {*PARTS.values(), "deciding_s"})  # deciding_s: direct runs
     out["rest_s"] = round((spent["wall_s"] - parts) / runs, 3)
     return out
 

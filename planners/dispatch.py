@@ -61,7 +61,8 @@ class DispatchConfig:
 
 
 class EarlyDispatch:
-    """``decide(view) -> (dispatch?, info)``; recommends at most once per episode."""
+    """``decide(view) -> (dispatch?, info)``; recommends at most once per episode (until
+    ``view.dispatch_t`` is set); a minute decided again replaces its sample of R."""
 
     def __init__(
         self,
@@ -72,7 +73,6 @@ class EarlyDispatch:
         self.config = config
         self.rng = rng
         self.regressor = regressor
-        self.dispatched_t: int | None = None
         self.history: list[tuple[int, float]] = []  # R: (t, ring radius m of B_t)
 
     def predict(self, history: Sequence[tuple[int, float]]) -> float:
@@ -86,16 +86,16 @@ class EarlyDispatch:
             return False, {}
         sc = view.scenario
         radius = ring_radius_m(view.belief.burning, sc.fire_origin, sc.cell_m)
+        if self.history and self.history[-1][0] == view.t:
+            self.history.pop()
         self.history.append((view.t, radius))
         if len(self.history) < cfg.min_points:
             return False, {}
         predicted = self.predict(self.history)
         fire = (
-            self.dispatched_t is None
+            view.dispatch_t is None
             and view.t > cfg.time_threshold_min
             and predicted > cfg.ring_threshold_m
         )
-        if fire:
-            self.dispatched_t = view.t
         info = {"dispatch_predicted_ring_m": round(predicted, 3), "dispatch_recommended": fire}
         return fire, info

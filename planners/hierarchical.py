@@ -82,11 +82,10 @@ class HierarchicalPlanner:
         self.surveillance = surveillance
         self.suppression = suppression
         self.dispatch = dispatch
-        self.dispatch_t: int | None = None
-        self.last_drops: tuple[Drop, ...] = ()
 
-    def helicopters_at(self, view: View, t: int) -> int:
-        return helicopters_on_station(view.scenario.timeline, t, self.dispatch_t)
+    @staticmethod
+    def helicopters_at(view: View, t: int, dispatch_t: int | None) -> int:
+        return helicopters_on_station(view.scenario.timeline, t, dispatch_t)
 
     def expected_drops(
         self, view: View, planned: tuple[Drop, ...] | None
@@ -104,8 +103,8 @@ class HierarchicalPlanner:
             return planned, flown
         if view.pending_drops:
             return view.pending_drops, flown
-        if self.last_drops:
-            return self.last_drops, flown
+        if view.last_drops:
+            return view.last_drops, flown
         return (), None
 
     def feasible(self, view: View) -> Feasible | None:
@@ -127,20 +126,19 @@ class HierarchicalPlanner:
     def decide(self, view: View) -> Decision:
         info: dict[str, Any] = {}
         dispatch = False
-        if self.dispatch is not None and self.dispatch_t is None:
+        dispatch_t = view.dispatch_t
+        if self.dispatch is not None and dispatch_t is None:
             dispatch, extra = self.dispatch.decide(view)
             info.update(extra)
             if dispatch:
-                self.dispatch_t = view.t
+                dispatch_t = view.t
         drops: tuple[Drop, ...] | None = None
         if self.suppression is not None and view.suppression_due:
             assert view.next_drop_t is not None
-            n = self.helicopters_at(view, view.next_drop_t)
+            n = self.helicopters_at(view, view.next_drop_t, dispatch_t)
             if n:
                 drops, extra = self.suppression.plan(view, n, self.feasible(view))
                 info.update(extra)
-        if drops:
-            self.last_drops = drops
         planned, flown_t = self.expected_drops(view, drops)
         moves = None
         if self.surveillance is not None and view.drones is not None:

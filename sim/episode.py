@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -35,6 +35,8 @@ from sim.observation import observe, sample_points
 from sim.rng import generator
 from sim.scenario import Scenario, Timeline
 from sim.world import FireModel, World
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,8 @@ class View:
     pending_drops: tuple[Drop, ...]
     truth: FireState | None = None  # only under perfect information
     lost: tuple[bool, bool] = (False, False)  # a lost drone is held where it was last seen
+    dispatch_t: int | None = None  # the minute early dispatch called the second helicopter
+    last_drops: tuple[Drop, ...] = ()  # the drops advised last (before pending_drops' time)
 
     @property
     def drop_is_next_minute(self) -> bool:
@@ -89,6 +93,12 @@ def helicopters_on_station(timeline: Timeline, t: int, dispatch_t: int | None) -
 
 
 class Controller(Protocol):
+    """Decides a minute from its :class:`View`. A controller may be asked for the same
+    minute twice (a :class:`PipelinedFleet` whose drones did not arrive as expected): what
+    it keeps between minutes must not make the second decision differ in kind from the
+    first (the planners keep only their random generators; the episode's state, such as
+    when the second helicopter was called, is in the view)."""
+
     def decide(self, view: View) -> Decision: ...
 
 
@@ -134,6 +144,26 @@ class Fleet(Protocol):
     def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None: ...
 
     def safety(self) -> tuple[float | None, int]: ...
+
+
+@runtime_checkable
+class PipelinedFleet(Fleet, Protocol):
+    """A fleet whose drones fly while the controller decides the minute they fly to.
+
+    ``expected(t)`` is what ``arrive(t)`` will return if every drone reaches the cell it
+    was sent to; the episode observes and decides minute ``t`` on it while
+    ``arrive_while(t, work)`` waits for the drones (``work`` runs beside, both results are
+    returned). When the arrival is what was expected, the decision stands: the same
+    observations and draws as a decision made after the arrival. When it is not (a drone
+    late, lost or refusing its mission) the observation and the decision are made again
+    on the arrival, in ``think(work)``, which keeps the fleet alive while ``work`` runs.
+    """
+
+    def expected(self, t: int) -> FleetFix | None: ...
+
+    def arrive_while(self, t: int, work: Callable[[], T]) -> tuple[FleetFix | None, T]: ...
+
+    def think(self, work: Callable[[], T]) -> T: ...
 
 
 class InProcessFleet:
@@ -217,6 +247,7 @@ class _Run:
     pending: tuple[Drop, ...] = ()
     stepped_drops: tuple[Drop, ...] = ()  # applied in the last world step: the belief takes them
     dispatch_t: int | None = None
+    last_drops: tuple[Drop, ...] = ()
     drops_done: int = 0
     ring_samples: list[float] = field(default_factory=list)
     belief_rings: list[tuple[int, float]] = field(default_factory=list)
@@ -270,23 +301,49 @@ class _Run:
             pending_drops=self.pending,
             truth=self.truth if self.perfect_information else None,
             lost=(False, False) if self.fix is None else self.fix.lost,
+            dispatch_t=self.dispatch_t,
+            last_drops=self.last_drops,
         )
+
+    def observed(self, t: int, fix: FleetFix | None) -> View:
+        """The drones at ``fix`` observe minute ``t``; the view the controller decides on."""
+        self.fix = fix
+        self.observe(t)
+        if self.scenario.timeline.is_drop_minute(t):
+            sc = self.scenario
+            radius = metrics.ring_radius_m(self.belief.burning, sc.fire_origin, sc.cell_m)
+            self.belief_rings.append((t, radius))
+        return self.view(t)
+
+    def decide(self, t: int) -> Decision:
+        """Minute ``t``'s arrival, observations and decision (see :class:`PipelinedFleet`)."""
+        fleet = self.fleet
+        if not isinstance(fleet, PipelinedFleet):
+            return self.controller.decide(self.observed(t, fleet.arrive(t)))
+        guess = fleet.expected(t)
+        before = (self.obs_rng.bit_generator.state, self.belief, self.stepped_drops,
+                  len(self.belief_rings))  # fmt: skip
+        view = self.observed(t, guess)
+        fix, decision = fleet.arrive_while(t, lambda: self.controller.decide(view))
+        if fix == guess:
+            return decision
+        self.obs_rng.bit_generator.state, self.belief, self.stepped_drops, rings = before
+        del self.belief_rings[rings:]
+        again = self.observed(t, fix)
+        return fleet.think(lambda: self.controller.decide(again))
 
     def minute(self, t: int) -> bool:
         """Run minute ``t``; False when the episode has ended."""
         sc = self.scenario
         tl = sc.timeline
-        self.fix = self.fleet.arrive(t)
-        self.observe(t)
+        decision = self.decide(t)
         drop_now = tl.is_drop_minute(t)
-        if drop_now:
-            radius = metrics.ring_radius_m(self.belief.burning, sc.fire_origin, sc.cell_m)
-            self.belief_rings.append((t, radius))
-        decision = self.controller.decide(self.view(t))
         if decision.dispatch and self.dispatch_t is None:
             self.dispatch_t = t
         if decision.drops is not None:
             self.pending = tuple(decision.drops)
+        if decision.drops:
+            self.last_drops = tuple(decision.drops)
         applied: tuple[Drop, ...] = ()
         if drop_now:
             applied = self.pending[: self.helicopters(t)]

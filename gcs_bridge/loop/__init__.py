@@ -21,13 +21,12 @@ the run (refused uploads, lost links) is recorded, never raised.
 from gcs_bridge.loop.fleet import MavlinkFleet
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.publisher import NullPublisher, Publisher, PublisherOptions, open_publisher
-from gcs_bridge.loop.runner import KeepAlive, LoopOptions, Stopped, run_loop, start_fleet
+from gcs_bridge.loop.runner import LoopOptions, Stopped, run_loop, start_fleet
 from gcs_bridge.loop.state import LoopConfig
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 
 __all__ = [
     "AirspaceMap",
-    "KeepAlive",
     "LoopConfig",
     "LoopOptions",
     "MavlinkFleet",

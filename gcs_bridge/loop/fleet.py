@@ -1,7 +1,7 @@
-"""The drones as MAVLink vehicles: a :class:`sim.episode.Fleet` over one ground station.
+"""The drones as MAVLink vehicles: a :class:`sim.episode.PipelinedFleet` over one ground station.
 
-Each minute the episode asks where the drones are (:meth:`MavlinkFleet.arrive`) and tells
-them where to go (:meth:`MavlinkFleet.fly`):
+Each minute the episode tells the drones where to go (:meth:`MavlinkFleet.fly`) and then
+decides the next minute while they fly there (:meth:`MavlinkFleet.arrive_while`):
 
 - ``fly``: the keep-out fence is swapped when the advised drops change (the operating-area
   inclusion polygon plus one exclusion polygon per advised axis of advance, on every live
@@ -10,15 +10,20 @@ them where to go (:meth:`MavlinkFleet.fly`):
   refused or timed-out upload is retried; if every attempt fails the drone goes on with its
   last mission, and the timeline says so. Each vehicle's uploads run one after the other
   (a fence and a mission: both uploads, then both downloads back), the two vehicles' side
-  by side (:func:`~gcs_bridge.mavlink.run_flows`).
-- ``arrive``: the minute ends when every live drone's telemetry (``GLOBAL_POSITION_INT``
-  received after the vehicle accepted the mission that was then verified: it flies it from
-  that ACK on) is within the waypoint radius of its target cell centre, or after a simulated
-  minute (``minute_s`` / ``speedup`` wall seconds, at least ``min_wait_s``); with
-  ``realtime`` it ends a wall-clock minute (over ``speedup``) after the last one began.
-  Where the drone is then is what it observes from: a fix within the waypoint radius of a
-  cell centre counts as that centre, anything else as the exact fix; its pictures are
-  taken on the line from where it was at the last minute to there.
+  by side (:class:`~gcs_bridge.mavlink.FlowSet`). ``fly`` only starts them: they run as
+  the links are pumped, while the next minute is decided.
+- ``expected``: where the drones will be at the next minute if they reach the cells they
+  were sent to; the episode observes and decides on it (in a worker thread) while
+  ``arrive_while`` waits for them, and decides again if the arrival differs.
+- ``arrive``: the uploads finish first; the minute ends when every live drone's telemetry
+  (``GLOBAL_POSITION_INT`` received after the vehicle accepted the mission that was then
+  verified: it flies it from that ACK on) is within the waypoint radius of its target cell
+  centre, or after a simulated minute (``minute_s`` / ``speedup`` wall seconds, at least
+  ``min_wait_s``) from the uploads' end; with ``realtime`` it ends a wall-clock minute (over
+  ``speedup``) after the last one began. Where the drone is then is what it observes from:
+  a fix within the waypoint radius of a cell centre counts as that centre, anything else
+  as the exact fix; its pictures are taken on the line from where it was at the last
+  minute to there. So a drone that arrives is where ``expected`` said, to the bit.
 
 Every fix is kept for ``tracks.csv`` and for the safety figures: the closest approach of
 the two drones (each fix against the other drone's latest) and every fix within D_m of an
@@ -30,8 +35,8 @@ A vehicle silent for ``link_loss_timeout_s`` is lost: it is held where it was la
 observes nothing, until (if ever) its heartbeat comes back.
 
 The ground station is driven from this thread only; while a planner thinks (in a worker
-thread, :meth:`MavlinkFleet.while_pumping`) it keeps pumping, so heartbeats and telemetry
-keep flowing and a lost vehicle is noticed.
+thread, :meth:`MavlinkFleet.arrive_while`, :meth:`MavlinkFleet.think`) it keeps pumping,
+so uploads go on, heartbeats and telemetry keep flowing and a lost vehicle is noticed.
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ from typing import Any, TypeVar
 from gcs_bridge.loop.fanout import FanoutLink
 from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.state import MULTIROTORS, Counters, Drone, Fix, LoopConfig
-from gcs_bridge.loop.uploads import Uploads
+from gcs_bridge.loop.uploads import Batch, Uploads
 from gcs_bridge.loop.vehicles import VehicleError, VehicleLinks
 from gcs_bridge.mavlink import (
     CommandConfig,
@@ -63,6 +68,7 @@ from sim.vehicle.modes import FlightMode, custom_mode
 __all__ = ["MavlinkFleet"]
 
 T = TypeVar("T")
+U = TypeVar("U")
 
 
 class MavlinkFleet:
@@ -105,7 +111,11 @@ class MavlinkFleet:
         self.events: list[str] = []
         self.uploads = Uploads(self.station, self.where, config, self.counters,
                                lambda line: self.events.append(line), clock)
-        self.fence_axes: tuple[AOA, ...] | None = None
+        self.fence_axes: tuple[AOA, ...] | None = None  # the fence up on the vehicles
+        self._asked_fence: tuple[AOA, ...] | None = None  # the fence last asked for
+        self._batch: Batch | None = None  # the uploads under way
+        self._batch_fence: tuple[AOA, ...] | None = None
+        self._asked: dict[int, Position] = {}  # drone index -> the cell it was last sent to
         self.t = -1  # the minute being flown; -1 while taking off
         self.started = clock()
         self._interval_start = self.started
@@ -193,10 +203,28 @@ class MavlinkFleet:
         self.events.append(f"vehicle {sysid} lost")
 
     def pump(self, wait: float = 0.0) -> None:
+        """Handle what has arrived (waiting up to ``wait`` s) and move the uploads on."""
         self.station.pump(max_wait=wait)
+        if self._batch is not None and self._batch.poll():
+            for index, ok in self._batch.results().items():
+                if not ok:  # it keeps its last mission
+                    self._asked[index] = self.drones[index].target  # type: ignore[assignment]
+            self._batch = None
+            if self._batch_fence is not None:
+                self.fence_axes = self._batch_fence
+            self._flight_started = self.clock()
 
-    def while_pumping(self, fn: Callable[[], T]) -> T:
-        """``fn()`` in a worker thread while this thread keeps the links alive."""
+    def think(self, fn: Callable[[], T]) -> T:
+        """``fn()`` (a decision) in a worker thread while this thread keeps the links alive."""
+        return self._beside(fn, lambda: None)[1]
+
+    def arrive_while(self, t: int, work: Callable[[], T]) -> tuple[FleetFix | None, T]:
+        """:meth:`arrive` (``t``) in this thread while ``work()`` runs in a worker thread
+        (the controller deciding minute ``t`` on :meth:`expected`); both results."""
+        return self._beside(work, lambda: self.arrive(t))
+
+    def _beside(self, fn: Callable[[], T], here: Callable[[], U]) -> tuple[U, T]:
+        """``here()`` in this thread, then pumping, while ``fn()`` runs in a worker thread."""
         box: dict[str, Any] = {}
 
         def work() -> None:
@@ -207,13 +235,20 @@ class MavlinkFleet:
 
         worker = threading.Thread(target=work, name="planner", daemon=True)
         worker.start()
+        mine = here()
         while worker.is_alive():
             worker.join(self.PUMP_WHILE_DECIDING_S)  # returns as soon as the planner is done
             self.pump(0.0)
             self.interrupt()
         if "error" in box:
             raise box["error"]
-        return box["value"]
+        return mine, box["value"]
+
+    def _settle(self) -> None:
+        """Pump until the uploads under way have finished (each transfer gives up in time)."""
+        while self._batch is not None:
+            self.pump(0.01)
+            self.interrupt()
 
     def _wait(self, done: Callable[[], bool], timeout: float) -> bool:
         """Pump until ``done()`` or ``timeout`` wall seconds; whether it was done."""
@@ -232,7 +267,10 @@ class MavlinkFleet:
         take part."""
         self._discover()
         starts = dict(enumerate(self.scenario.airspace.drone_start))
-        verified = self._uploads((), starts)  # type: ignore[arg-type]
+        fence = self.where.fence(()).to_items()
+        verified = self.uploads.batch(self.drones, fence, starts)  # type: ignore[arg-type]
+        self.fence_axes = self._asked_fence = ()
+        self._asked = dict(starts)  # type: ignore[arg-type]
         for drone in self.drones:
             if not verified.get(drone.index):
                 raise VehicleError(f"{drone.url}: the start mission was refused")
@@ -343,22 +381,13 @@ class MavlinkFleet:
             if not self._mode(drone, FlightMode.AUTO):
                 raise VehicleError(f"{drone.url}: vehicle {drone.sysid} refused AUTO mode")
 
-    # -- uploads -------------------------------------------------------------------------------
-    def _uploads(
-        self, fence: tuple[AOA, ...] | None, cells: dict[int, Position]
-    ) -> dict[int, bool]:
-        """The fence around ``fence``'s axes (None: unchanged) and the missions to ``cells``
-        (:class:`~gcs_bridge.loop.uploads.Uploads`); whether each drone's mission was
-        verified, by drone index."""
-        items = None if fence is None else self.where.fence(fence).to_items()
-        results = self.uploads.batch(self.drones, items, cells)
-        if fence is not None:
-            self.fence_axes = fence
-        return results
-
     # -- the Fleet protocol --------------------------------------------------------------------
     def fly(self, t: int, moves: int | None, keepouts: tuple[AOA, ...]) -> None:
+        """Start the minute's uploads (the fence if ``keepouts`` changed, a mission to each
+        drone given a new cell); they run while the links are pumped, and :meth:`arrive`
+        waits for them first."""
         self._count_incursions()
+        self._settle()
         self.t = t
         cells = {}
         if moves is not None:
@@ -367,10 +396,39 @@ class MavlinkFleet:
                     cell = move(drone.cell, m)
                     if cell != drone.target:
                         cells[drone.index] = cell
-        self._uploads(keepouts if keepouts != self.fence_axes else None, cells)
-        self._flight_started = self.clock()
+        fence = keepouts if keepouts != self._asked_fence else None
+        self._asked = {**self._asked, **cells}
+        if fence is not None:
+            self._asked_fence = fence
+        items = None if fence is None else self.where.fence(fence).to_items()
+        self._batch_fence = fence
+        self._batch = self.uploads.begin(self.drones, items, cells)
+        self.pump(0.0)  # done at once if there is nothing to upload
+
+    def expected(self, t: int) -> FleetFix | None:
+        """What :meth:`arrive` (``t``) returns if every live drone reaches the cell it was
+        sent to (and the lost stay lost): the minute's decision can be made on it while
+        the drones fly (:func:`sim.episode.run_episode` checks it against the arrival)."""
+        if t < self.scenario.timeline.drones_on_station_min:
+            return None
+        cells, paths, lost = [], [], []
+        for drone in self.drones:
+            if not drone.live or drone.fix is None:
+                cell = drone.cell or drone.target or (0, 0, 0)
+                cells.append(cell)
+                paths.append((cell, cell))
+                lost.append(True)
+                continue
+            target = self._asked.get(drone.index, drone.target)
+            reached = target if target is not None else self.snapped(drone.fix.point)
+            left = drone.left if drone.left is not None else reached
+            cells.append(self.where.nearest_cell(reached))
+            paths.append((left, reached))
+            lost.append(False)
+        return FleetFix(tuple(cells), tuple(paths), tuple(lost))  # type: ignore[arg-type]
 
     def arrive(self, t: int) -> FleetFix | None:
+        self._settle()
         if t > 0:
             self._lockstep()
         self._close_interval(t - 1)

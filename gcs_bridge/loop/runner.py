@@ -26,17 +26,14 @@ from gcs_bridge.output import RunWriter
 from gcs_bridge.progress import DroneStatus, minute_progress, status
 from sim.episode import (
     Controller,
-    Decision,
     EpisodeResult,
     InProcessFleet,
     MinuteRecord,
-    View,
     run_episode,
 )
 from sim.scenario import Scenario
 
 __all__ = [
-    "KeepAlive",
     "LoopOptions",
     "Stopped",
     "cell_tracks",
@@ -79,17 +76,6 @@ def warm_up(scenario: Scenario, controller: Controller, perfect_information: boo
     horizon = scenario.timeline.minutes
     minutes = horizon if first is None else min(first + 2, horizon)
     run_episode(scenario, 0, controller, minutes=minutes, perfect_information=perfect_information)
-
-
-class KeepAlive:
-    """A controller deciding in a worker thread while the fleet's ground station pumps."""
-
-    def __init__(self, inner: Controller, fleet: MavlinkFleet) -> None:
-        self.inner = inner
-        self.fleet = fleet
-
-    def decide(self, view: View) -> Decision:
-        return self.fleet.while_pumping(lambda: self.inner.decide(view))
 
 
 def start_fleet(
@@ -266,7 +252,7 @@ def run_loop(
             result = run_episode(
                 scenario,
                 seed,
-                controller if fleet is None else KeepAlive(controller, fleet),
+                controller,
                 minutes=minutes,
                 perfect_information=perfect_information,
                 on_minute=glue,

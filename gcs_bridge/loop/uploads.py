@@ -3,7 +3,7 @@
 :class:`Uploads` is what :class:`~gcs_bridge.loop.fleet.MavlinkFleet` does for ``fly``: the
 fence (if it changed) on every live vehicle and a one-cell mission to each drone given a new
 cell, each vehicle's uploads one after the other, the vehicles' side by side
-(:func:`~gcs_bridge.mavlink.run_flows`). A vehicle's fence and mission are both uploaded
+(:class:`~gcs_bridge.mavlink.FlowSet`). A vehicle's fence and mission are both uploaded
 before either is downloaded back (the fence first: it is in force before the mission flies),
 so the drone flies sooner; a plan that did not verify is retried on its own, and one that
 never does is told in the timeline while the drone keeps its last plan.
@@ -17,16 +17,32 @@ from gcs_bridge.loop.frame import AirspaceMap
 from gcs_bridge.loop.state import Counters, Drone, LoopConfig
 from gcs_bridge.mavlink import (
     Flow,
+    FlowSet,
     GroundStation,
     VerifiedUpload,
-    run_flows,
     verify_flow,
     verify_flows,
 )
 from mission import MissionItem, MissionType, waypoint_mission
 from sim.airspace import Position
 
-__all__ = ["Uploads"]
+__all__ = ["Batch", "Uploads"]
+
+
+class Batch:
+    """Uploads under way to some drones (their indices), one flow each."""
+
+    def __init__(self, indices: list[int], flows: FlowSet) -> None:
+        self.indices = indices
+        self.flows = flows
+
+    def poll(self) -> bool:
+        """Move the flows on (after a pump); whether all have finished."""
+        return self.flows.poll()
+
+    def results(self) -> dict[int, bool]:
+        """Whether each drone's mission was verified (or it was given none), by drone index."""
+        return dict(zip(self.indices, self.flows.results, strict=True))
 
 
 class Uploads:
@@ -49,16 +65,25 @@ class Uploads:
         self.tell = tell
         self.clock = clock
 
+    def begin(
+        self, drones: Sequence[Drone], fence: list[MissionItem] | None, cells: dict[int, Position]
+    ) -> Batch:
+        """``fence`` (None: unchanged) on every live drone, then the mission to
+        ``cells[drone.index]`` for the drones given one, started: :meth:`Batch.poll` it after
+        each pump of the station."""
+        chosen = [d for d in drones if d.live and (fence is not None or d.index in cells)]
+        flows = [self._drone(d, fence, cells.get(d.index)) for d in chosen]
+        return Batch([d.index for d in chosen], FlowSet(self.station, flows))
+
     def batch(
         self, drones: Sequence[Drone], fence: list[MissionItem] | None, cells: dict[int, Position]
     ) -> dict[int, bool]:
-        """``fence`` (None: unchanged) on every live drone, then the mission to
-        ``cells[drone.index]`` for the drones given one; whether each drone's mission was
-        verified, by drone index."""
-        chosen = [d for d in drones if d.live and (fence is not None or d.index in cells)]
-        flows = [self._drone(d, fence, cells.get(d.index)) for d in chosen]
-        results = run_flows(self.station, flows)
-        return {d.index: ok for d, ok in zip(chosen, results, strict=True)}
+        """:meth:`begin`, pumped to its end: whether each drone's mission was verified, by
+        drone index."""
+        started = self.begin(drones, fence, cells)
+        while not started.poll():
+            self.station.pump(max_wait=1.0)
+        return started.results()
 
     def _drone(
         self, drone: Drone, fence: list[MissionItem] | None, cell: Position | None

@@ -28,7 +28,7 @@ string) or ``OSError``.
 from gcs_bridge.mavlink._wire import Address, Message, decode_item, encode_item
 from gcs_bridge.mavlink.clock import Clock, FakeClock, MonotonicClock
 from gcs_bridge.mavlink.command import Command, CommandConfig, CommandOutcome, CommandResult
-from gcs_bridge.mavlink.flows import Flow, run_flows
+from gcs_bridge.mavlink.flows import Flow, FlowSet, run_flows
 from gcs_bridge.mavlink.link import Link, LinkConfig, LinkStats, MavlinkLink, open_link
 from gcs_bridge.mavlink.plans import (
     VerifiedUpload,
@@ -64,6 +64,7 @@ __all__ = [
     "FakeClock",
     "FenceStatus",
     "Flow",
+    "FlowSet",
     "GroundStation",
     "Link",
     "LinkConfig",

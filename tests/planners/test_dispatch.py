@@ -26,6 +26,7 @@ class _View:
     t: int
     scenario: Scenario
     belief: _Belief
+    dispatch_t: int | None = None  # set by the episode once dispatch is called
 
 
 def ring_map(scenario: Scenario, radius_m: float) -> np.ndarray:
@@ -73,12 +74,31 @@ def test_dispatch_fires_once_past_the_time_and_ring_thresholds(case1):
     cfg = DispatchConfig(time_threshold_min=25, ring_threshold_m=30, min_points=3,
                          sample_every_min=5)
     planner = EarlyDispatch(cfg, np.random.default_rng(0))
-    calls = [(v.t, *planner.decide(v)) for v in views(case1, lambda t: 4.0 + 0.4 * t,
-                                                     range(120))]
+    calls, dispatch_t = [], None
+    for v in views(case1, lambda t: 4.0 + 0.4 * t, range(120)):
+        v.dispatch_t = dispatch_t  # as the episode tells it
+        calls.append((v.t, *planner.decide(v)))
+        dispatch_t = v.t if calls[-1][1] and dispatch_t is None else dispatch_t
     fired = [t for t, ok, _ in calls if ok]
     assert fired == [30]  # t = 25 is not past 25 min; only once
     info = dict(calls[30][2])
     assert info["dispatch_recommended"] and info["dispatch_predicted_ring_m"] > 30
+
+
+def test_a_minute_decided_again_replaces_its_sample_and_may_fire_again(case1):
+    cfg = DispatchConfig(time_threshold_min=25, ring_threshold_m=30, min_points=3,
+                         sample_every_min=5)
+    planner = EarlyDispatch(cfg, np.random.default_rng(0))
+    for v in views(case1, lambda t: 4.0 + 0.4 * t, range(30)):
+        planner.decide(v)
+    (guessed,) = views(case1, lambda t: 4.0 + 0.4 * t, [30])
+    assert planner.decide(guessed)[0]
+    (again,) = views(case1, lambda t: 60.0, [30])  # the same minute, another belief
+    fired, _ = planner.decide(again)
+    assert fired  # not yet called: the episode had not taken the first decision
+    assert [t for t, _ in planner.history] == [0, 5, 10, 15, 20, 25, 30]
+    assert planner.history[-1][1] == pytest.approx(
+        ring_radius_m(ring_map(case1, 60.0), case1.fire_origin, case1.cell_m))
 
 
 def test_dispatch_stays_quiet_for_a_contained_fire_and_between_samples(case1):
