@@ -5,23 +5,34 @@ A spawned vehicle gets a UDP port on loopback that is free when we ask (the grou
 listens there, the vehicle sends to it), is homed on the ground below its start cell and
 is stopped when the run ends; on Linux it also dies with the run (``PR_SET_PDEATHSIG``), so
 a run killed outright leaves no orphans. Every link records a tlog ``vehicle-<sysid>.tlog``.
+
+On Linux a spawned vehicle is forked from the run's process (``multiprocessing``'s fork
+start method) and runs ``wildfire-gcs vehicle`` there: a process of its own, with its own
+output file, that the run's imports (numpy, pymavlink's dialect, the vehicle's modules)
+need not be repeated in; two Python vehicles starting side by side took 0.45-0.5 s to be
+heard on this machine's two cores. Elsewhere it is a fresh interpreter (the spawn method).
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
+import multiprocessing
 import os
 import signal
 import socket
-import subprocess
 import sys
 from dataclasses import dataclass, field
+from multiprocessing.process import BaseProcess
 from pathlib import Path
 
 from gcs_bridge.mavlink import LinkConfig, MavlinkLink, open_link
 
 __all__ = ["VehicleError", "VehicleLinks", "free_udp_port", "spawn_vehicle"]
+
+#: fork where it is safe to run Python after it (Linux); a fresh interpreter elsewhere
+_START = "fork" if sys.platform.startswith("linux") else "spawn"
 
 
 class VehicleError(Exception):
@@ -35,35 +46,53 @@ def free_udp_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _die_with_parent() -> None:  # runs in the child between fork and exec
+def _die_with_parent() -> None:
     with contextlib.suppress(OSError, AttributeError):
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
 
 
+def _vehicle_process(args: list[str], log: str) -> None:
+    """A spawned vehicle's process: ``wildfire-gcs vehicle args``, its output in ``log``."""
+    gc.freeze()  # what the run had made is left alone: shared with the run, not copied
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)  # not the run's handlers; the vehicle sets its own
+    if sys.platform.startswith("linux"):
+        _die_with_parent()
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    null = os.open(os.devnull, os.O_RDONLY)
+    for source, target in ((null, 0), (fd, 1), (fd, 2)):
+        os.dup2(source, target)
+    os.close(fd)
+    os.close(null)
+    from gcs_bridge.cli import main
+
+    sys.exit(main(["vehicle", *args]))
+
+
 def spawn_vehicle(
     sysid: int, home: tuple[float, float, float], speedup: float, port: int, log: Path
-) -> subprocess.Popen[bytes]:
-    """``wildfire-gcs vehicle`` sending to ``udp 127.0.0.1:port``, its output in ``log``.
+) -> BaseProcess:
+    """``wildfire-gcs vehicle`` sending to ``udp 127.0.0.1:port`` in a process of its own,
+    its output in ``log``; started (see the module's docstring)."""
+    import gcs_bridge.cli.vehicle  # noqa: F401  (imported once, here, for every fork)
+    import sim.vehicle  # noqa: F401
 
-    Its pymavlink loads the ardupilotmega dialect it speaks rather than every dialect
-    (``MAVLINK_DIALECT``, unless set already): the vehicle starts 60-90 ms sooner."""
-    cmd = [
-        sys.executable, "-m", "gcs_bridge", "vehicle",
+    args = [
         "--sysid", str(sysid),
         "--mavlink", f"udpout:127.0.0.1:{port}",
         "--home", f"{home[0]:.9f},{home[1]:.9f},{home[2]:.3f}",
         "--speedup", f"{speedup:g}",
     ]  # fmt: skip
-    with log.open("ab") as out:
-        return subprocess.Popen(
-            cmd,
-            stdin=subprocess.DEVNULL,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            env={"MAVLINK_DIALECT": "ardupilotmega", **os.environ},
-            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
-        )
+    for stream in (sys.stdout, sys.stderr):  # nothing of ours is written twice
+        with contextlib.suppress(Exception):
+            stream.flush()
+    context = multiprocessing.get_context(_START)
+    process = context.Process(
+        target=_vehicle_process, args=(args, str(log)), name=f"vehicle-{sysid}", daemon=True
+    )
+    process.start()
+    return process
 
 
 @dataclass
@@ -73,7 +102,7 @@ class VehicleLinks:
     out: Path
     links: list[MavlinkLink] = field(default_factory=list)
     urls: list[str] = field(default_factory=list)
-    processes: list[subprocess.Popen[bytes]] = field(default_factory=list)
+    processes: list[BaseProcess] = field(default_factory=list)
 
     @classmethod
     def spawn(
@@ -119,23 +148,22 @@ class VehicleLinks:
 
     def exited(self) -> list[int]:
         """Indices of spawned vehicles whose process has ended."""
-        return [i for i, p in enumerate(self.processes) if p.poll() is not None]
+        return [i for i, p in enumerate(self.processes) if not p.is_alive()]
 
     def terminate(self) -> None:
         """Ask what we spawned to stop (SIGTERM), without waiting: they wind down meanwhile."""
         for p in self.processes:
-            if p.poll() is None:
+            if p.is_alive():
                 p.terminate()
 
     def close(self, timeout: float = 3.0) -> None:
         """Stop what we spawned (SIGTERM, then SIGKILL) and close the links."""
         self.terminate()
         for p in self.processes:
-            try:
-                p.wait(timeout)
-            except subprocess.TimeoutExpired:
+            p.join(timeout)
+            if p.is_alive():
                 p.kill()
-                p.wait(timeout)
+                p.join(timeout)
         for link in self.links:
             with contextlib.suppress(OSError):
                 link.close()
