@@ -307,6 +307,8 @@ class MavlinkFleet:
                 )
             flavour = "px4" if info.autopilot == mavlink.MAV_AUTOPILOT_PX4 else "ardupilot"
             self.drones.append(Drone(index, sysid, url, flavour, last_heard=self.clock()))
+        for drone in self.drones:  # asked first: a vehicle sends the stream's first at once
+            self._stream_positions(drone)
         for drone in self.drones:
             if not self._wait(lambda d=drone: d.fix is not None, 5.0):
                 raise VehicleError(f"{drone.url}: vehicle {drone.sysid} sends no position")
@@ -320,7 +322,6 @@ class MavlinkFleet:
             pos = self.station.telemetry.position(drone.sysid)
             assert pos is not None
             drone.home = (fix.lat, fix.lon, pos.alt_m - pos.relative_alt_m)
-            self._stream_positions(drone)
 
     def _exited(self) -> str:
         gone = self.vehicles.exited()
