@@ -215,7 +215,9 @@ class MavlinkFleet:
             self._flight_started = self.clock()
 
     def think(self, fn: Callable[[], T]) -> T:
-        """``fn()`` (a decision) in a worker thread while this thread keeps the links alive."""
+        """``fn()`` (a minute decided again, on an arrival other than the one expected) in a
+        worker thread while this thread keeps the links alive."""
+        self.counters.decided_again += 1
         return self._beside(fn, lambda: None)[1]
 
     def arrive_while(self, t: int, work: Callable[[], T]) -> tuple[FleetFix | None, T]:
@@ -565,6 +567,7 @@ class MavlinkFleet:
             "transfer_retries": c.transfer_retries,
             "link_losses": c.link_losses,
             "lockstep_timeouts": c.lockstep_timeouts,
+            "minutes_decided_again": c.decided_again,
             "fixes_within_advised_keepouts": self.fixes_in_fence,
             "vehicles_lost": list(c.vehicles_lost),
             "messages_sent": stats.sent,

@@ -106,4 +106,5 @@ class Counters:
     transfer_retries: int = 0
     link_losses: int = 0
     lockstep_timeouts: int = 0
+    decided_again: int = 0  # minutes whose arrival was not the one expected
     vehicles_lost: list[dict[str, Any]] = field(default_factory=list)

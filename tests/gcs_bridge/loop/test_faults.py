@@ -162,6 +162,8 @@ def test_a_refused_upload_is_retried_reported_and_the_drone_observes_from_where_
         assert commanded != stayed
         assert records[t].drones[1] == stayed
         assert fixes[t].paths[1] == (stayed, stayed)
+    # each refused minute was decided on the drone's expected arrival, then again on its own
+    assert mav["minutes_decided_again"] >= len(refused)
     assert summary(tmp_path)["minutes"] == 11  # and the run went on
 
 

@@ -121,6 +121,8 @@ def test_the_summary_has_the_safety_figures_and_the_mavlink_counters(spawned):
     assert mav["missions_uploaded"] >= 2 + 10 and mav["fences_uploaded"] == 2 * 3
     assert mav["vehicles_lost"] == [] and mav["upload_failures"] == 0
     assert [v["sysid"] for v in mav["vehicles"]] == [1, 2]
+    # every minute decided while the drones flew, on the arrival it expected
+    assert mav["minutes_decided_again"] == 0 and mav["lockstep_timeouts"] == 0
 
 
 def test_vehicles_given_with_vehicle_fly_the_same_run(tmp_path):
@@ -167,6 +169,8 @@ def test_a_killed_vehicle_is_noticed_within_3_s_and_the_other_drone_carries_on(t
     (lost,) = s["mavlink"]["vehicles_lost"]
     assert lost["sysid"] == 2 and lost["t_min"] in (7, 8)
     assert lost["noticed_s"] - killed["at"] < 3.0
+    # the minute the loss was noticed in had been decided on the drone's expected arrival
+    assert s["mavlink"]["minutes_decided_again"] >= 1
     cells = [r["drones"].split(";") for r in result.timeline if r["t_min"] >= 8]
     assert len({c[1] for c in cells}) == 1  # the lost drone is held where it was last seen
     assert len({c[0] for c in cells}) > 1  # the other goes on surveying
