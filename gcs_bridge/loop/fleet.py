@@ -578,7 +578,9 @@ class MavlinkFleet:
         }
 
     def finish(self) -> None:
-        """Close the last interval (its fixes get minutes) and count what it holds."""
+        """Let the last minute's uploads finish (the vehicles are left with the plans the run
+        ended on), close the last interval (its fixes get minutes) and count what it holds."""
+        self._settle()
         self._count_incursions()
         self._close_interval(self.t)
 

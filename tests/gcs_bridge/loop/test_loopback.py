@@ -98,6 +98,23 @@ def test_tracks_hold_every_fix_and_the_tlogs_read_back_with_pymavlink(spawned):
         assert fixes - 10 <= len(mine) <= fixes and len(mine) > 17
 
 
+def test_the_run_ends_with_its_last_uploads_finished_on_both_vehicles(spawned):
+    out, _, _ = spawned
+    for sysid in (1, 2):
+        tlog = str(out / f"vehicle-{sysid}.tlog")
+        log = mavutil.mavlink_connection(tlog, dialect="ardupilotmega")
+        last = None
+        while (msg := log.recv_match()) is not None:
+            if msg.get_type().startswith("MISSION_") and msg.get_type() not in (
+                "MISSION_CURRENT", "MISSION_ITEM_REACHED"
+            ):
+                last = msg
+        log.close()
+        # the last minute's plans were verified: the ground station's closing ACK of a download
+        assert last is not None and last.get_srcSystem() == 255
+        assert last.get_type() == "MISSION_ACK" and last.type == 0
+
+
 def test_positions_come_from_telemetry_and_match_the_planned_cells(spawned):
     out, _, _ = spawned
     with (out / "timeline.csv").open() as f:
