@@ -414,21 +414,11 @@ class MavlinkFleet:
         the drones fly (:func:`sim.episode.run_episode` checks it against the arrival)."""
         if t < self.scenario.timeline.drones_on_station_min:
             return None
-        cells, paths, lost = [], [], []
-        for drone in self.drones:
-            if not drone.live or drone.fix is None:
-                cell = drone.cell or drone.target or (0, 0, 0)
-                cells.append(cell)
-                paths.append((cell, cell))
-                lost.append(True)
-                continue
+        reached = {}
+        for drone in self._flying():
             target = self._asked.get(drone.index, drone.target)
-            reached = target if target is not None else self.snapped(drone.fix.point)
-            left = drone.left if drone.left is not None else reached
-            cells.append(self.where.nearest_cell(reached))
-            paths.append((left, reached))
-            lost.append(False)
-        return FleetFix(tuple(cells), tuple(paths), tuple(lost))  # type: ignore[arg-type]
+            reached[drone.index] = target if target is not None else self._snapped_fix(drone)
+        return self._fleet_fix(reached)
 
     def arrive(self, t: int) -> FleetFix | None:
         self._settle()
@@ -440,20 +430,35 @@ class MavlinkFleet:
         self._since_arrive = []
         if t < self.scenario.timeline.drones_on_station_min:
             return None
+        reached = {drone.index: self._snapped_fix(drone) for drone in self._flying()}
+        fix = self._fleet_fix(reached)
+        for drone in self._flying():
+            drone.left = reached[drone.index]
+            drone.cell = self.where.nearest_cell(drone.left)
+        return fix
+
+    def _flying(self) -> list[Drone]:
+        """The drones that observe: live, with a fix."""
+        return [d for d in self.drones if d.live and d.fix is not None]
+
+    def _snapped_fix(self, drone: Drone) -> Point:
+        assert drone.fix is not None
+        return self.snapped(drone.fix.point)
+
+    def _fleet_fix(self, reached: dict[int, Point]) -> FleetFix:
+        """The drones at ``reached`` (by index), having left from where they observed the
+        last minute; the others lost, held at their last cell."""
         cells, paths, lost = [], [], []
         for drone in self.drones:
-            if not drone.live or drone.fix is None:
+            if drone.index not in reached:
                 cell = drone.cell or drone.target or (0, 0, 0)
                 cells.append(cell)
                 paths.append((cell, cell))
                 lost.append(True)
                 continue
-            reached = self.snapped(drone.fix.point)
-            left = drone.left if drone.left is not None else reached
-            drone.left = reached
-            drone.cell = self.where.nearest_cell(reached)
-            cells.append(drone.cell)
-            paths.append((left, reached))
+            point = reached[drone.index]
+            cells.append(self.where.nearest_cell(point))
+            paths.append((drone.left if drone.left is not None else point, point))
             lost.append(False)
         return FleetFix(tuple(cells), tuple(paths), tuple(lost))  # type: ignore[arg-type]
 
