@@ -23,6 +23,7 @@ import os
 import signal
 import socket
 import sys
+import warnings
 from dataclasses import dataclass, field
 from multiprocessing.process import BaseProcess
 from pathlib import Path
@@ -91,7 +92,11 @@ def spawn_vehicle(
     process = context.Process(
         target=_vehicle_process, args=(args, str(log)), name=f"vehicle-{sysid}", daemon=True
     )
-    process.start()
+    with warnings.catch_warnings():
+        # Python 3.12+ warns of a fork beside other threads (a Zenoh session's, a finished
+        # planner's): the child runs only the vehicle, which uses none of their state
+        warnings.filterwarnings("ignore", "This process .* is multi-threaded", DeprecationWarning)
+        process.start()
     return process
 
 
