@@ -132,7 +132,7 @@ def _per_run(spent: Counter[str], runs: int) -> dict[str, float]:
 
 def run(quick: bool = False) -> list[Result]:
     minutes = 30 if quick else 120
-    rounds = 1 if quick else 2
+    rounds = 1 if quick else 3
     load = [os.getloadavg()[0]]
     warm_up, _ = _one(False, WARM_UP_MIN, Counter())
     direct, loop, summaries = [], [], []
