@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from gcs_bridge.mavlink import (
+    FlowSet,
     GroundStation,
     run_flows,
     upload_and_verify,
@@ -101,3 +102,18 @@ def test_verify_flows_puts_the_mission_up_before_the_fence_is_downloaded_back():
     # the fence's download (6 items: 7 round trips of 0.1 s) is no longer before the mission
     assert up_s < ref_up_s - 0.5
     assert abs(total_s - ref_total_s) < 0.15  # the same transfers in all
+
+
+def test_a_flow_set_moves_on_as_its_caller_pumps_for_its_own_reasons():
+    station, mocks, _ = two_vehicles()
+    fence = waypoints(6, MissionType.FENCE)
+    flows = FlowSet(station, [verify_flow(station, s, fence, MissionType.FENCE) for s in (1, 2)])
+    assert not flows.done  # started: each vehicle's MISSION_COUNT is out
+    pumps = 0
+    while not flows.poll():  # the caller pumps as it would anyway, e.g. waiting for telemetry
+        station.pump(max_wait=0.005)
+        pumps += 1
+        assert pumps < 1000
+    assert [r.ok for r in flows.results] == [True, True]
+    assert all(m.plans[MissionType.FENCE] == fence for m in mocks.values())
+    assert flows.poll()  # done stays done
