@@ -13,6 +13,7 @@ import csv
 import json
 import threading
 import time
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -95,12 +96,19 @@ def run(tmp_path_factory):
     scenario = _load(args)
     fences, late, ack = FenceLog(), LateTablet(endpoint), CrewAck(out)
     done: dict[str, object] = {}
+    subscribed = threading.Event()
+    options = _options(args, scenario)
+    make_warm_up = options.warm_up
+    assert make_warm_up is not None
+    # the run's warm-up (before anything flies or is published) waits for the subscriber,
+    # so that it gets minute 0 however fast the vehicles take off
+    options = replace(options, warm_up=lambda: (subscribed.wait(30.0), make_warm_up())[1])
 
     def fly(hooks) -> None:
         try:
             done["result"] = run_loop(
                 scenario, args.seed, _controller(args, scenario), out=out,
-                settings=_settings(args, scenario, MINUTES), options=_options(args, scenario),
+                settings=_settings(args, scenario, MINUTES), options=options,
                 minutes=MINUTES, hooks=hooks,
             )  # fmt: skip
         except BaseException as exc:  # reported by the fixture, not lost in the thread
@@ -109,7 +117,7 @@ def run(tmp_path_factory):
     inbox = Inbox()
     with_session: list[zenoh.Session] = []
     thread = threading.Thread(target=fly, args=([fences, ack, late],), daemon=True)
-    thread.start()  # the session listens first, then the vehicles take off
+    thread.start()  # the run listens first; its warm-up waits for our subscriber
     try:
         assert wait_until(lambda: accepting(port) or "error" in done, 30.0)
         assert "error" not in done, done.get("error")
@@ -118,6 +126,7 @@ def run(tmp_path_factory):
         alive = TokenWatch(session, KEYS.alive)
         inbox.subscriber = session.declare_subscriber(KEYS.all, inbox)
         ack.session = session
+        subscribed.set()
         thread.join(120)
         assert not thread.is_alive(), "the run did not finish"
         assert "error" not in done, done.get("error")
