@@ -25,8 +25,9 @@ CREW = "crew1"
 #: long enough to outlast the test: it stops the run itself, after the second advised drop
 MINUTES = "40"
 # slow enough that the drop of minute 15 is still advised when the page clicks: at the
-# default speed-up (500) minutes 13-15 can pass in a fraction of a second
-SPEEDUP = "50"
+# default speed-up (500) minutes 13-15 can pass in a fraction of a second, and since the
+# minutes are decided while the drones fly a minute is about its flight (0.1 s at 50)
+SPEEDUP = "25"
 T_MIN = "document.getElementById('t-min').textContent"
 
 
