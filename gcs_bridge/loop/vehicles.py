@@ -53,13 +53,15 @@ def _die_with_parent() -> None:
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
 
 
-def _vehicle_process(args: list[str], log: str) -> None:
+def _vehicle_process(args: list[str], log: str, run_pid: int) -> None:
     """A spawned vehicle's process: ``wildfire-gcs vehicle args``, its output in ``log``."""
     gc.freeze()  # what the run had made is left alone: shared with the run, not copied
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_DFL)  # not the run's handlers; the vehicle sets its own
     if sys.platform.startswith("linux"):
         _die_with_parent()
+        if os.getppid() != run_pid:  # the run died before it could be watched
+            os._exit(0)
     fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
     null = os.open(os.devnull, os.O_RDONLY)
     for source, target in ((null, 0), (fd, 1), (fd, 2)):
@@ -90,7 +92,10 @@ def spawn_vehicle(
             stream.flush()
     context = multiprocessing.get_context(_START)
     process = context.Process(
-        target=_vehicle_process, args=(args, str(log)), name=f"vehicle-{sysid}", daemon=True
+        target=_vehicle_process,
+        args=(args, str(log), os.getpid()),
+        name=f"vehicle-{sysid}",
+        daemon=True,
     )
     with warnings.catch_warnings():
         # Python 3.12+ warns of a fork beside other threads (a Zenoh session's, a finished

@@ -76,6 +76,34 @@ def test_a_stopped_run_keeps_whole_minutes_and_leaves_no_vehicle_running(tmp_pat
         assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text()
 
 
+def _gone(pid: int) -> bool:
+    """Not running: no such process, or a zombie waiting for whoever adopted it."""
+    try:
+        return "Z" in Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+
+
+def test_a_run_killed_outright_takes_its_vehicles_with_it(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "gcs_bridge", "run", *RUN, "--speedup", SPEEDUP,
+           "--minutes", "60", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    timeline = out / "timeline.csv"
+    deadline = time.monotonic() + 120
+    while not (timeline.exists() and len(timeline.read_text().splitlines()) > 2):
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.1)
+    vehicles = _children(proc.pid)
+    assert len(vehicles) == 2
+    proc.kill()  # SIGKILL: nothing of the run's own clean-up runs
+    proc.wait(10)
+    deadline = time.monotonic() + 5  # PR_SET_PDEATHSIG: they are told as the run dies
+    while not all(_gone(pid) for pid in vehicles):
+        assert time.monotonic() < deadline, "a vehicle outlived the run"
+        time.sleep(0.05)
+
+
 class Refusing:
     """A simulated vehicle in a thread whose mission uploads are refused while ``refuse``."""
 
