@@ -46,18 +46,26 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def test_a_stopped_run_keeps_whole_minutes_and_leaves_no_vehicle_running(tmp_path):
-    out = tmp_path / "stopped"
+def _running(out: Path, rows: int) -> tuple[subprocess.Popen[bytes], list[int]]:
+    """A 60-minute ``wildfire-gcs run`` into ``out`` once its timeline has ``rows`` rows and
+    its two spawned vehicles (their pids)."""
     cmd = [sys.executable, "-m", "gcs_bridge", "run", *RUN, "--speedup", SPEEDUP,
            "--minutes", "60", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     timeline = out / "timeline.csv"
     deadline = time.monotonic() + 120
-    while not (timeline.exists() and len(timeline.read_text().splitlines()) > 4):
+    while not (timeline.exists() and len(timeline.read_text().splitlines()) > rows):
         assert proc.poll() is None and time.monotonic() < deadline
-        time.sleep(0.2)
+        time.sleep(0.1)
     vehicles = _children(proc.pid)
     assert len(vehicles) == 2
+    return proc, vehicles
+
+
+def test_a_stopped_run_keeps_whole_minutes_and_leaves_no_vehicle_running(tmp_path):
+    out = tmp_path / "stopped"
+    proc, vehicles = _running(out, 4)
+    timeline = out / "timeline.csv"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -85,19 +93,9 @@ def _gone(pid: int) -> bool:
 
 
 def test_a_run_killed_outright_takes_its_vehicles_with_it(tmp_path):
-    out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "gcs_bridge", "run", *RUN, "--speedup", SPEEDUP,
-           "--minutes", "60", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    timeline = out / "timeline.csv"
-    deadline = time.monotonic() + 120
-    while not (timeline.exists() and len(timeline.read_text().splitlines()) > 2):
-        assert proc.poll() is None and time.monotonic() < deadline
-        time.sleep(0.1)
-    vehicles = _children(proc.pid)
-    assert len(vehicles) == 2
+    proc, vehicles = _running(tmp_path / "killed", 2)
     proc.kill()  # SIGKILL: nothing of the run's own clean-up runs
-    proc.wait(10)
+    proc.communicate(timeout=10)
     deadline = time.monotonic() + 5  # PR_SET_PDEATHSIG: they are told as the run dies
     while not all(_gone(pid) for pid in vehicles):
         assert time.monotonic() < deadline, "a vehicle outlived the run"
