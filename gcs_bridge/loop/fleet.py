@@ -59,7 +59,7 @@ from gcs_bridge.mavlink import (
     TransferConfig,
 )
 from mission.wire import mavlink
-from sim.airspace import Position, distance_to_aoa_m, move, split_joint
+from sim.airspace import distance_to_aoa_m, move, split_joint
 from sim.drops import AOA
 from sim.episode import FleetFix, Point
 from sim.scenario import Scenario
@@ -111,11 +111,8 @@ class MavlinkFleet:
         self.events: list[str] = []
         self.uploads = Uploads(self.station, self.where, config, self.counters,
                                lambda line: self.events.append(line), clock)
-        self.fence_axes: tuple[AOA, ...] | None = None  # the fence up on the vehicles
-        self._asked_fence: tuple[AOA, ...] | None = None  # the fence last asked for
+        self.fence_axes: tuple[AOA, ...] | None = None  # the fence last put up
         self._batch: Batch | None = None  # the uploads under way
-        self._batch_fence: tuple[AOA, ...] | None = None
-        self._asked: dict[int, Position] = {}  # drone index -> the cell it was last sent to
         self.t = -1  # the minute being flown; -1 while taking off
         self.started = clock()
         self._interval_start = self.started
@@ -206,12 +203,9 @@ class MavlinkFleet:
         """Handle what has arrived (waiting up to ``wait`` s) and move the uploads on."""
         self.station.pump(max_wait=wait)
         if self._batch is not None and self._batch.poll():
-            for index, ok in self._batch.results().items():
-                if not ok:  # it keeps its last mission
-                    self._asked[index] = self.drones[index].target  # type: ignore[assignment]
+            if self._batch.fence is not None:
+                self.fence_axes = self._batch.fence
             self._batch = None
-            if self._batch_fence is not None:
-                self.fence_axes = self._batch_fence
             self._flight_started = self.clock()
 
     def think(self, fn: Callable[[], T]) -> T:
@@ -269,10 +263,8 @@ class MavlinkFleet:
         take part."""
         self._discover()
         starts = dict(enumerate(self.scenario.airspace.drone_start))
-        fence = self.where.fence(()).to_items()
-        verified = self.uploads.batch(self.drones, fence, starts)  # type: ignore[arg-type]
-        self.fence_axes = self._asked_fence = ()
-        self._asked = dict(starts)  # type: ignore[arg-type]
+        verified = self.uploads.batch(self.drones, (), starts)  # type: ignore[arg-type]
+        self.fence_axes = ()
         for drone in self.drones:
             if not verified.get(drone.index):
                 raise VehicleError(f"{drone.url}: the start mission was refused")
@@ -399,13 +391,8 @@ class MavlinkFleet:
                     cell = move(drone.cell, m)
                     if cell != drone.target:
                         cells[drone.index] = cell
-        fence = keepouts if keepouts != self._asked_fence else None
-        self._asked = {**self._asked, **cells}
-        if fence is not None:
-            self._asked_fence = fence
-        items = None if fence is None else self.where.fence(fence).to_items()
-        self._batch_fence = fence
-        self._batch = self.uploads.begin(self.drones, items, cells)
+        fence = keepouts if keepouts != self.fence_axes else None
+        self._batch = self.uploads.begin(self.drones, fence, cells)
         self.pump(0.0)  # done at once if there is nothing to upload
 
     def expected(self, t: int) -> FleetFix | None:
@@ -414,9 +401,10 @@ class MavlinkFleet:
         the drones fly (:func:`sim.episode.run_episode` checks it against the arrival)."""
         if t < self.scenario.timeline.drones_on_station_min:
             return None
+        sent = self._batch.cells if self._batch is not None else {}  # else verified: targets
         reached = {}
         for drone in self._flying():
-            target = self._asked.get(drone.index, drone.target)
+            target = sent.get(drone.index, drone.target)
             reached[drone.index] = target if target is not None else self._snapped_fix(drone)
         return self._fleet_fix(reached)
 

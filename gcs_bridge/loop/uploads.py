@@ -25,16 +25,26 @@ from gcs_bridge.mavlink import (
 )
 from mission import MissionItem, MissionType, waypoint_mission
 from sim.airspace import Position
+from sim.drops import AOA
 
 __all__ = ["Batch", "Uploads"]
 
 
 class Batch:
-    """Uploads under way to some drones (their indices), one flow each."""
+    """Uploads under way to some drones (their indices), one flow each: the missions to
+    ``cells`` (by drone index) and, unless None, the fence around the axes ``fence``."""
 
-    def __init__(self, indices: list[int], flows: FlowSet) -> None:
+    def __init__(
+        self,
+        indices: list[int],
+        flows: FlowSet,
+        cells: dict[int, Position],
+        fence: tuple[AOA, ...] | None,
+    ) -> None:
         self.indices = indices
         self.flows = flows
+        self.cells = cells
+        self.fence = fence
 
     def poll(self) -> bool:
         """Move the flows on (after a pump); whether all have finished."""
@@ -66,17 +76,18 @@ class Uploads:
         self.clock = clock
 
     def begin(
-        self, drones: Sequence[Drone], fence: list[MissionItem] | None, cells: dict[int, Position]
+        self, drones: Sequence[Drone], fence: tuple[AOA, ...] | None, cells: dict[int, Position]
     ) -> Batch:
-        """``fence`` (None: unchanged) on every live drone, then the mission to
-        ``cells[drone.index]`` for the drones given one, started: :meth:`Batch.poll` it after
-        each pump of the station."""
+        """The fence around the axes ``fence`` (None: unchanged) on every live drone, then the
+        mission to ``cells[drone.index]`` for the drones given one, started:
+        :meth:`Batch.poll` it after each pump of the station."""
+        items = None if fence is None else self.where.fence(fence).to_items()
         chosen = [d for d in drones if d.live and (fence is not None or d.index in cells)]
-        flows = [self._drone(d, fence, cells.get(d.index)) for d in chosen]
-        return Batch([d.index for d in chosen], FlowSet(self.station, flows))
+        flows = [self._drone(d, items, cells.get(d.index)) for d in chosen]
+        return Batch([d.index for d in chosen], FlowSet(self.station, flows), cells, fence)
 
     def batch(
-        self, drones: Sequence[Drone], fence: list[MissionItem] | None, cells: dict[int, Position]
+        self, drones: Sequence[Drone], fence: tuple[AOA, ...] | None, cells: dict[int, Position]
     ) -> dict[int, bool]:
         """:meth:`begin`, pumped to its end: whether each drone's mission was verified, by
         drone index."""
