@@ -262,6 +262,8 @@ class _Run:
         key, seed = self.world.scenario.key, self.world.seed
         self.fire_rng = generator(key, seed, "fire")
         self.obs_rng = generator(key, seed, "observation")
+        # asked once: a runtime protocol check costs microseconds, every minute of a sweep
+        self.pipelined = self.fleet if isinstance(self.fleet, PipelinedFleet) else None
 
     @property
     def scenario(self) -> Scenario:
@@ -319,9 +321,9 @@ class _Run:
 
     def decide(self, t: int) -> Decision:
         """Minute ``t``'s arrival, observations and decision (see :class:`PipelinedFleet`)."""
-        fleet = self.fleet
-        if not isinstance(fleet, PipelinedFleet):
-            return self.controller.decide(self.observed(t, fleet.arrive(t)))
+        fleet = self.pipelined
+        if fleet is None:
+            return self.controller.decide(self.observed(t, self.fleet.arrive(t)))
         guess = fleet.expected(t)
         before = (self.obs_rng.bit_generator.state, self.belief, self.stepped_drops,
                   len(self.belief_rings))  # fmt: skip
