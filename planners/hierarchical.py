@@ -83,10 +83,6 @@ class HierarchicalPlanner:
         self.suppression = suppression
         self.dispatch = dispatch
 
-    @staticmethod
-    def helicopters_at(view: View, t: int, dispatch_t: int | None) -> int:
-        return helicopters_on_station(view.scenario.timeline, t, dispatch_t)
-
     def expected_drops(
         self, view: View, planned: tuple[Drop, ...] | None
     ) -> tuple[tuple[Drop, ...], int | None]:
@@ -135,7 +131,7 @@ class HierarchicalPlanner:
         drops: tuple[Drop, ...] | None = None
         if self.suppression is not None and view.suppression_due:
             assert view.next_drop_t is not None
-            n = self.helicopters_at(view, view.next_drop_t, dispatch_t)
+            n = helicopters_on_station(view.scenario.timeline, view.next_drop_t, dispatch_t)
             if n:
                 drops, extra = self.suppression.plan(view, n, self.feasible(view))
                 info.update(extra)

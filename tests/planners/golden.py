@@ -30,7 +30,7 @@ from planners.mcts import MCTSConfig
 from planners.suppression import SuppressionConfig, SuppressionPlanner, drops_label
 from planners.surveillance import SurveillanceConfig, SurveillancePlanner, joint_label
 from sim.belief import Belief
-from sim.episode import Decision, View, run_episode
+from sim.episode import Decision, View, helicopters_on_station, run_episode
 from sim.scenario import Scenario, load_case
 from sim.world import World
 
@@ -121,7 +121,7 @@ class _Recorder:
             self.views.append(("surveillance", view, 0))
         if view.suppression_due and view.t in self.supp:
             assert view.next_drop_t is not None
-            n = self.inner.helicopters_at(view, view.next_drop_t)
+            n = helicopters_on_station(view.scenario.timeline, view.next_drop_t, view.dispatch_t)
             if n:
                 self.views.append(("suppression", view, n))
         return self.inner.decide(view)

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import pytest
 
-from tests.planners.golden import load, suppression_action, surveillance_action
+from sim.episode import run_episode
+from sim.scenario import load_case
+from tests.planners.golden import _Recorder, load, suppression_action, surveillance_action
 
 STATES = load()
 
@@ -37,3 +39,11 @@ def test_surveillance_chooses_the_recorded_move(state, reward):
 @pytest.mark.parametrize(("state", "reward"), _ids("suppression"))
 def test_suppression_chooses_the_recorded_drops(state, reward):
     assert suppression_action(state, reward) == state.decisions[reward]
+
+
+def test_the_recorder_keeps_the_views_it_is_asked_for_with_their_helicopters():
+    sc = load_case(1, "rapid")
+    recorder = _Recorder(sc, 2, (6,), (13,))
+    run_episode(sc, 2, recorder, minutes=14)
+    kinds = [(kind, view.t, n) for kind, view, n in recorder.views]
+    assert kinds == [("surveillance", 6, 0), ("suppression", 13, 1)]
