@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from sim._allocator import keep_freed_memory
-from sim.fire_bits import roll
+from sim.fire_bits import remove_fuel, roll
 from sim.pcg64 import drawing
 
 __all__ = ["FireState", "Suppression", "propagate", "step"]
@@ -155,19 +155,8 @@ def _prepare_step(burning, fuel, ignited, q, wind, has_wind, alpha, delta, beta,
     n, cells, probs = _prepare(burning, fuel, q, wind, has_wind, alpha, delta, has_delta,
                                out_b, out_f)
     if has_delta:
-        _remove_fuel(out_f, beta)
+        remove_fuel(out_f, beta)
     return out_b, out_f, out_i, n, cells, probs
-
-
-@numba.njit(cache=True, nogil=True)
-def _remove_fuel(fuel, beta):
-    """fuel = max(fuel - beta, 0) in place; a single beta map (1, H, W) serves every map."""
-    nmaps, rows, cols = fuel.shape
-    for b in range(nmaps):
-        db = b if beta.shape[0] > 1 else 0
-        for i in range(rows):
-            for j in range(cols):
-                fuel[b, i, j] = max(fuel[b, i, j] - beta[db, i, j], 0)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -21,7 +21,7 @@ from numba.cpython.unsafe.numbers import trailing_zeros
 
 from sim.pcg64 import next_double
 
-__all__ = ["roll"]
+__all__ = ["remove_fuel", "roll"]
 
 _ONE = np.uint64(1)
 _B63 = np.uint64(63)
@@ -153,6 +153,18 @@ def _burn_fuel(burn, alive, fuel, alpha, m, nw):
 
 
 @numba.njit(cache=True, nogil=True)
+def remove_fuel(fuel, beta):
+    """fuel = max(fuel - beta, 0) in place (a drop's removal); a single beta map (1, H, W)
+    serves every map."""
+    nmaps, rows, cols = fuel.shape
+    for b in range(nmaps):
+        db = b if beta.shape[0] > 1 else 0
+        for i in range(rows):
+            for j in range(cols):
+                fuel[b, i, j] = max(fuel[b, i, j] - beta[db, i, j], 0)
+
+
+@numba.njit(cache=True, nogil=True)
 def roll(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_state):
     """``steps`` minutes of the maps (B, H, W), ``delta``/``beta`` in the first when
     ``has_delta``, drawing from the PCG64 state ``rng_state``; new (burning, fuel, ignited)."""
@@ -187,11 +199,8 @@ def roll(burning, fuel, ignited, q, alpha, delta, beta, has_delta, steps, rng_st
                 ig[m, i, j] = ig[m, i, j] | burns
             _burn_fuel(burn, alive, f, alpha, m, nw)
         if first:  # the drop's fuel removed, floored at 0, on every map
+            remove_fuel(f, beta)
             for m in range(nmaps):
-                bm = m if beta.shape[0] > 1 else 0
-                for i in range(rows):
-                    for j in range(cols):
-                        f[m, i, j] = max(f[m, i, j] - beta[bm, i, j], 0)
                 _pack(f[m], alive, m)
         burn, nxt = nxt, burn
     out = np.empty((nmaps, rows, cols), np.bool_)
