@@ -3,6 +3,7 @@ and decided again on the real one when they arrive elsewhere."""
 
 from __future__ import annotations
 
+import copy
 import hashlib
 
 import numpy as np
@@ -44,15 +45,8 @@ class Guessing(InProcessFleet):
         self.thought = 0
 
     def expected(self, t):
-        sc = self.scenario
-        cells = self.cells
-        if cells is None and t >= sc.timeline.drones_on_station_min:
-            cells = sc.airspace.drone_start
-        if cells is None:
-            return None
-        before = self.prev or cells
-        fix = FleetFix(cells, tuple(zip(before, cells, strict=True)))
-        if t in self.wrong:  # as if the first drone's link were lost: it would observe nothing
+        fix = copy.copy(self).arrive(t)  # what arrive will say: it only rebinds its cells
+        if fix is not None and t in self.wrong:  # as if the first drone's link were lost
             fix = FleetFix(fix.cells, fix.paths, (True, False))
         return fix
 
