@@ -98,8 +98,9 @@ class Controller(Protocol):
     """Decides a minute from its :class:`View`. A controller may be asked for the same
     minute twice (a :class:`PipelinedFleet` whose drones did not arrive as expected): what
     it keeps between minutes must not make the second decision differ in kind from the
-    first (the planners keep only their random generators; the episode's state, such as
-    when the second helicopter was called, is in the view)."""
+    first (the planners keep their random generators, caches and timings, and early
+    dispatch its samples of the ring, a minute decided again replacing its own; the
+    episode's state, such as when the second helicopter was called, is in the view)."""
 
     def decide(self, view: View) -> Decision: ...
 

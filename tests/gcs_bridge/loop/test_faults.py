@@ -46,6 +46,14 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _gone(pid: int) -> bool:
+    """Not running: no such process, or a zombie waiting for whoever adopted it."""
+    try:
+        return "Z" in Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+
+
 def _running(out: Path, rows: int) -> tuple[subprocess.Popen[bytes], list[int]]:
     """A 60-minute ``wildfire-gcs run`` into ``out`` once its timeline has ``rows`` rows and
     its two spawned vehicles (their pids)."""
@@ -80,16 +88,8 @@ def test_a_stopped_run_keeps_whole_minutes_and_leaves_no_vehicle_running(tmp_pat
         tracks = list(csv.DictReader(f))
     assert tracks and float(tracks[-1]["t_min"]) <= s["minutes_done"]
     assert "mavlink" in s  # the counters survive the interruption
-    for pid in vehicles:  # no orphans: the vehicles are gone (not even zombies of ours)
-        assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text()
-
-
-def _gone(pid: int) -> bool:
-    """Not running: no such process, or a zombie waiting for whoever adopted it."""
-    try:
-        return "Z" in Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return True
+    # no orphans: the vehicles are gone (not even zombies of ours)
+    assert all(_gone(pid) for pid in vehicles)
 
 
 def test_a_run_killed_outright_takes_its_vehicles_with_it(tmp_path):
